@@ -1,0 +1,96 @@
+//! `reward compare A B`: every reward term and loss between two clips, frame by frame.
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
+use reward::{ImitationReward, Operator, Preset, RewardConfig, compare_clips};
+
+#[derive(Parser)]
+#[command(name = "reward", about = "Imitation reward and motion metrics between clips")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PresetArg {
+    /// DeepMimic 2018 code: 0.5/0.05/0.15/0.2/0.1.
+    Code,
+    /// The paper's formula: 0.65/0.1/0.15/0.1.
+    Paper,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OperatorArg {
+    /// p_t − p_{t−T}.
+    Displacement,
+    /// p_t × p_{t−T}.
+    Cross,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compare clip A (as the character) against clip B (as the reference) at B's frame times.
+    Compare {
+        /// The character clip.
+        a: PathBuf,
+        /// The reference clip.
+        b: PathBuf,
+        /// Motion-encoding window T (s).
+        #[arg(long, default_value_t = reward::config::DEFAULT_MOTION_WINDOW_S)]
+        window: f64,
+        /// Motion-encoding operator.
+        #[arg(long, value_enum, default_value_t = OperatorArg::Displacement)]
+        operator: OperatorArg,
+        /// Reward preset.
+        #[arg(long, value_enum, default_value_t = PresetArg::Code)]
+        preset: PresetArg,
+        /// Leave the motion term out of the total (it is still reported).
+        #[arg(long)]
+        no_motion: bool,
+        /// Print one JSON object (`mean`, `per_frame`) instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn load(path: &Path, skeleton: &Skeleton) -> anyhow::Result<Clip> {
+    Ok(Clip::load(path, skeleton, ClipOptions::default())?)
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let Command::Compare { a, b, window, operator, preset, no_motion, json } = cli.command;
+    let skeleton = humanoid3d();
+    let mut config = RewardConfig::preset(match preset {
+        PresetArg::Code => Preset::DeepMimic2018Code,
+        PresetArg::Paper => Preset::Paper,
+    })
+    .with_motion(!no_motion);
+    config.motion.window_s = window;
+    config.motion.operator = match operator {
+        OperatorArg::Displacement => Operator::Displacement,
+        OperatorArg::Cross => Operator::Cross,
+    };
+    let reward = ImitationReward::new(&skeleton, config)?;
+    let clip_a = load(&a, &skeleton)?;
+    let clip_b = load(&b, &skeleton)?;
+    let cmp = compare_clips(&skeleton, &reward, &clip_a, &clip_b).context("comparing")?;
+    if json {
+        println!("{}", serde_json::to_string(&cmp)?);
+    } else {
+        print!("{}", cmp.to_text());
+    }
+    Ok(())
+}
