@@ -1,1 +1,15 @@
+//! The workspace's integration tests, in one binary (every test binary would link the whole stack).
+//!
+//! - `util`: paths to shipped clips and `../shared`, synthetic clips.
+//! - `character`: the built-in humanoid3d against DeepMimic's files; mass, height, DoF.
+//! - `clips`: parsing errors, sampling, looping, reference velocities.
+//! - `fk`: forward-kinematics velocities against finite differences.
+//! - `reward`: every imitation term against hand-predicted values and invariances.
+//! - `motion`: the motion-encoding term, the pendulum case, history behaviour, batching.
+mod util;
 
+mod character;
+mod clips;
+mod fk;
+mod motion;
+mod reward;
