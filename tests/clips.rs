@@ -3,7 +3,10 @@
 //! constant-rate motion are exact.
 use glam::{Quat, Vec3};
 use kinematics::math::angle_between;
-use kinematics::{Clip, ClipFile, ClipOptions, CycleOffset, LoopMode, Pose, PoseVelocity, VelocityFilter, humanoid3d};
+use kinematics::{
+    Clip, ClipFile, ClipOptions, CycleOffset, LoopMode, Pose, PoseVelocity, VelocityFilter,
+    humanoid3d,
+};
 
 use crate::util::{load, motion, synthetic, temp_file};
 
@@ -12,14 +15,33 @@ const ZERO_POSE: &str = "0,0.9,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 0, 1,0,0,0
 fn parse_err(name: &str, text: &str) -> String {
     let s = humanoid3d();
     let p = temp_file(name, text);
-    ClipFile::read(&p, &s).expect_err("malformed clip must be rejected").to_string()
+    ClipFile::read(&p, &s)
+        .expect_err("malformed clip must be rejected")
+        .to_string()
 }
 
 #[test]
 fn every_shipped_clip_loads() {
     let s = humanoid3d();
-    for name in ["walk", "run", "spinkick", "backflip", "cartwheel", "jump", "roll", "spin", "crawl", "dance_a", "dance_b", "kick", "punch", "getup_facedown", "getup_faceup"] {
-        let c = Clip::load(&motion(name), &s, ClipOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    for name in [
+        "walk",
+        "run",
+        "spinkick",
+        "backflip",
+        "cartwheel",
+        "jump",
+        "roll",
+        "spin",
+        "crawl",
+        "dance_a",
+        "dance_b",
+        "kick",
+        "punch",
+        "getup_facedown",
+        "getup_faceup",
+    ] {
+        let c = Clip::load(&motion(name), &s, ClipOptions::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(c.duration_s() > 0.5, "{name}");
     }
     let (_, walk) = load("walk");
@@ -32,38 +54,86 @@ fn every_shipped_clip_loads() {
 
 #[test]
 fn wrong_frame_width_names_file_and_frame() {
-    let e = parse_err("width.txt", &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0.1,1,2,3]]}}"#));
-    assert!(e.contains("width.txt") && e.contains("frame 1") && e.contains("expected an array of 44 numbers") && e.contains("found 4 numbers"), "{e}");
+    let e = parse_err(
+        "width.txt",
+        &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0.1,1,2,3]]}}"#),
+    );
+    assert!(
+        e.contains("width.txt")
+            && e.contains("frame 1")
+            && e.contains("expected an array of 44 numbers")
+            && e.contains("found 4 numbers"),
+        "{e}"
+    );
 }
 
 #[test]
 fn non_finite_value_names_frame_column_and_meaning() {
     let bad = ZERO_POSE.replacen("0.9", "null", 1);
-    let e = parse_err("nan.txt", &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0.1,{bad}]]}}"#));
-    assert!(e.contains("nan.txt") && e.contains("frame 1, column 2 (root position y)") && e.contains("null"), "{e}");
+    let e = parse_err(
+        "nan.txt",
+        &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0.1,{bad}]]}}"#),
+    );
+    assert!(
+        e.contains("nan.txt")
+            && e.contains("frame 1, column 2 (root position y)")
+            && e.contains("null"),
+        "{e}"
+    );
     let bad = format!("{}\"x\"", &ZERO_POSE[..ZERO_POSE.len() - 1]);
-    let e = parse_err("str.txt", &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{bad}],[0.1,{ZERO_POSE}]]}}"#));
+    let e = parse_err(
+        "str.txt",
+        &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{bad}],[0.1,{ZERO_POSE}]]}}"#),
+    );
     assert!(e.contains("frame 0, column 43 (left_elbow angle)"), "{e}");
 }
 
 #[test]
 fn zero_or_negative_duration_is_rejected() {
-    let e = parse_err("dur.txt", &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#));
-    assert!(e.contains("dur.txt") && e.contains("frame 1, column 0 (frame duration)") && e.contains("positive"), "{e}");
-    let e = parse_err("neg.txt", &format!(r#"{{"Loop":"wrap","Frames":[[-0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#));
+    let e = parse_err(
+        "dur.txt",
+        &format!(
+            r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#
+        ),
+    );
+    assert!(
+        e.contains("dur.txt")
+            && e.contains("frame 1, column 0 (frame duration)")
+            && e.contains("positive"),
+        "{e}"
+    );
+    let e = parse_err(
+        "neg.txt",
+        &format!(r#"{{"Loop":"wrap","Frames":[[-0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#),
+    );
     assert!(e.contains("frame 0, column 0"), "{e}");
 }
 
 #[test]
 fn unknown_loop_mode_and_empty_frames_are_rejected() {
-    let e = parse_err("loop.txt", &format!(r#"{{"Loop":"pingpong","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#));
-    assert!(e.contains("loop.txt") && e.contains("pingpong") && e.contains("\"wrap\" or \"none\""), "{e}");
+    let e = parse_err(
+        "loop.txt",
+        &format!(r#"{{"Loop":"pingpong","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#),
+    );
+    assert!(
+        e.contains("loop.txt") && e.contains("pingpong") && e.contains("\"wrap\" or \"none\""),
+        "{e}"
+    );
     let e = parse_err("empty.txt", r#"{"Loop":"wrap","Frames":[]}"#);
     assert!(e.contains("empty.txt") && e.contains("0 frame(s)"), "{e}");
-    let e = parse_err("zeroq.txt", &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{}],[0,{ZERO_POSE}]]}}"#, ZERO_POSE.replacen("1,0,0,0", "0,0,0,0", 1)));
+    let e = parse_err(
+        "zeroq.txt",
+        &format!(
+            r#"{{"Loop":"wrap","Frames":[[0.1,{}],[0,{ZERO_POSE}]]}}"#,
+            ZERO_POSE.replacen("1,0,0,0", "0,0,0,0", 1)
+        ),
+    );
     assert!(e.contains("frame 0, columns 4..7 (root rotation)"), "{e}");
     let e = parse_err("json.txt", r#"{"Loop":"wrap","Frames":[[0.1,"#);
-    assert!(e.contains("json.txt") && e.contains("not valid JSON"), "{e}");
+    assert!(
+        e.contains("json.txt") && e.contains("not valid JSON"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -81,11 +151,17 @@ fn slerp_midpoint_takes_the_short_arc() {
     let s = humanoid3d();
     let axis = Vec3::new(1.0, 2.0, -0.5).normalize();
     // Store the second rotation with w < 0: the midpoint must still be half of the short arc.
-    let clip = synthetic(&s, &[0.0, 1.0], LoopMode::None, ClipOptions::default(), |t, p| {
-        let q = Quat::from_axis_angle(axis, 0.2 + 1.0 * t as f32);
-        p.joint_rot_local[1] = if t > 0.5 { -q } else { q };
-        p.joint_rot_local[4] = Quat::from_rotation_z(-0.4 - 1.0 * t as f32);
-    });
+    let clip = synthetic(
+        &s,
+        &[0.0, 1.0],
+        LoopMode::None,
+        ClipOptions::default(),
+        |t, p| {
+            let q = Quat::from_axis_angle(axis, 0.2 + 1.0 * t as f32);
+            p.joint_rot_local[1] = if t > 0.5 { -q } else { q };
+            p.joint_rot_local[4] = Quat::from_rotation_z(-0.4 - 1.0 * t as f32);
+        },
+    );
     let mut pose = Pose::identity(s.num_joints());
     clip.sample_pose(0.5, &s, &mut pose);
     assert!(angle_between(pose.joint_rot_local[1], Quat::from_axis_angle(axis, 0.7)) < 1e-5);
@@ -96,11 +172,20 @@ fn slerp_midpoint_takes_the_short_arc() {
 fn non_uniform_frames_interpolate_by_time() {
     let s = humanoid3d();
     let times = [0.0, 0.1, 0.4, 0.5];
-    let clip = synthetic(&s, &times, LoopMode::None, ClipOptions::default(), |t, p| p.root_pos_world_m.x = 2.0 * t as f32);
+    let clip = synthetic(
+        &s,
+        &times,
+        LoopMode::None,
+        ClipOptions::default(),
+        |t, p| p.root_pos_world_m.x = 2.0 * t as f32,
+    );
     let mut pose = Pose::identity(s.num_joints());
     for t in [0.05, 0.25, 0.39, 0.45] {
         clip.sample_pose(t, &s, &mut pose);
-        assert!((pose.root_pos_world_m.x - 2.0 * t as f32).abs() < 1e-5, "t {t}");
+        assert!(
+            (pose.root_pos_world_m.x - 2.0 * t as f32).abs() < 1e-5,
+            "t {t}"
+        );
     }
 }
 
@@ -108,20 +193,36 @@ fn non_uniform_frames_interpolate_by_time() {
 fn wrap_adds_the_cycle_offset_after_k_cycles() {
     let (s, clip) = load("walk");
     let t_dur = clip.duration_s();
-    let delta = clip.frame_pose(clip.num_frames() - 1).root_pos_world_m - clip.frame_pose(0).root_pos_world_m;
+    let delta = clip.frame_pose(clip.num_frames() - 1).root_pos_world_m
+        - clip.frame_pose(0).root_pos_world_m;
     assert_eq!(clip.cycle_offset_m(), Vec3::new(delta.x, 0.0, delta.z));
-    let (mut p0, mut pk) = (Pose::identity(s.num_joints()), Pose::identity(s.num_joints()));
+    let (mut p0, mut pk) = (
+        Pose::identity(s.num_joints()),
+        Pose::identity(s.num_joints()),
+    );
     for k in [1_i32, 3, 7] {
         let tau = 0.4;
         clip.sample_pose(tau, &s, &mut p0);
         clip.sample_pose(f64::from(k) * t_dur + tau, &s, &mut pk);
         let expect = p0.root_pos_world_m + k as f32 * clip.cycle_offset_m();
-        assert!((pk.root_pos_world_m - expect).length() < 1e-4, "k {k}: {:?} vs {expect:?}", pk.root_pos_world_m);
+        assert!(
+            (pk.root_pos_world_m - expect).length() < 1e-4,
+            "k {k}: {:?} vs {expect:?}",
+            pk.root_pos_world_m
+        );
         assert!(angle_between(pk.joint_rot_local[3], p0.joint_rot_local[3]) < 1e-4);
         assert!((clip.phase(f64::from(k) * t_dur + tau) - tau / t_dur).abs() < 1e-9);
     }
     // The full offset keeps the vertical component too.
-    let full = Clip::load(&motion("walk"), &s, ClipOptions { cycle_offset: CycleOffset::Full, ..ClipOptions::default() }).unwrap();
+    let full = Clip::load(
+        &motion("walk"),
+        &s,
+        ClipOptions {
+            cycle_offset: CycleOffset::Full,
+            ..ClipOptions::default()
+        },
+    )
+    .unwrap();
     assert_eq!(full.cycle_offset_m(), delta);
 }
 
@@ -146,7 +247,10 @@ fn constant_rate_clip_has_exact_velocities() {
     let knee_rate = -1.5;
     let times: Vec<f64> = (0..20).map(|i| f64::from(i) / 30.0).collect();
     for filter in [VelocityFilter::Off, VelocityFilter::DeepMimic] {
-        let options = ClipOptions { velocity_filter: filter, ..ClipOptions::default() };
+        let options = ClipOptions {
+            velocity_filter: filter,
+            ..ClipOptions::default()
+        };
         let clip = synthetic(&s, &times, LoopMode::Wrap, options, |t, p| {
             let t = t as f32;
             p.root_pos_world_m += v * t;
@@ -158,10 +262,22 @@ fn constant_rate_clip_has_exact_velocities() {
         let mut vel = PoseVelocity::zero(s.num_joints());
         for t in [0.0, 0.1, 0.2345, 0.5] {
             clip.sample(t, &s, &mut pose, &mut vel);
-            assert!((vel.root_linvel_world_m_per_s - v).length() < 1e-4, "{filter:?} t {t}");
-            assert!((vel.root_angvel_world_rad_per_s - w_root).length() < 1e-4, "{filter:?} t {t}");
-            assert!((vel.joint_angvel_local_rad_per_s[1] - w_chest).length() < 1e-4, "{filter:?} t {t}");
-            assert!((vel.joint_angvel_local_rad_per_s[4].z - knee_rate).abs() < 1e-4, "{filter:?} t {t}");
+            assert!(
+                (vel.root_linvel_world_m_per_s - v).length() < 1e-4,
+                "{filter:?} t {t}"
+            );
+            assert!(
+                (vel.root_angvel_world_rad_per_s - w_root).length() < 1e-4,
+                "{filter:?} t {t}"
+            );
+            assert!(
+                (vel.joint_angvel_local_rad_per_s[1] - w_chest).length() < 1e-4,
+                "{filter:?} t {t}"
+            );
+            assert!(
+                (vel.joint_angvel_local_rad_per_s[4].z - knee_rate).abs() < 1e-4,
+                "{filter:?} t {t}"
+            );
         }
     }
 }
@@ -173,13 +289,20 @@ fn root_angular_velocity_is_world_frame_and_joint_velocity_local() {
     let tilt = Quat::from_rotation_x(std::f32::consts::FRAC_PI_2);
     let w_body = Vec3::new(0.0, 0.0, 1.0);
     let times: Vec<f64> = (0..10).map(|i| f64::from(i) / 30.0).collect();
-    let opt = ClipOptions { velocity_filter: VelocityFilter::Off, ..ClipOptions::default() };
+    let opt = ClipOptions {
+        velocity_filter: VelocityFilter::Off,
+        ..ClipOptions::default()
+    };
     let clip = synthetic(&s, &times, LoopMode::Wrap, opt, |t, p| {
         p.root_rot_world = tilt * Quat::from_scaled_axis(w_body * t as f32);
         p.joint_rot_local[1] = tilt * Quat::from_scaled_axis(w_body * t as f32);
     });
     let v = clip.frame_velocity(3);
-    assert!((v.root_angvel_world_rad_per_s - tilt * w_body).length() < 1e-4, "{:?}", v.root_angvel_world_rad_per_s);
+    assert!(
+        (v.root_angvel_world_rad_per_s - tilt * w_body).length() < 1e-4,
+        "{:?}",
+        v.root_angvel_world_rad_per_s
+    );
     assert!((v.joint_angvel_local_rad_per_s[1] - w_body).length() < 1e-4);
 }
 
@@ -195,9 +318,16 @@ fn checker_reports_drift_penetration_and_irregular_frames() {
     assert!(!roll.irregular_frames.is_empty());
     assert!(roll.non_unit_quaternions > 0);
     let spinkick = kinematics::check_clip(&ClipFile::read(&motion("spinkick"), &s).unwrap(), &s);
-    assert!((spinkick.lowest_point_m.0 + 0.0235).abs() < 2e-3, "{}", spinkick.lowest_point_m.0);
+    assert!(
+        (spinkick.lowest_point_m.0 + 0.0235).abs() < 2e-3,
+        "{}",
+        spinkick.lowest_point_m.0
+    );
     // A clip built to close its loop exactly is reported as smooth.
-    let text = format!(r#"{{"Loop":"wrap","Frames":[[0.5,{ZERO_POSE}],[0.5,{}],[0,{ZERO_POSE}]]}}"#, ZERO_POSE.replacen("1,0,0,0, 0,", "0.995,0,0,0.0998, -0.5,", 1));
+    let text = format!(
+        r#"{{"Loop":"wrap","Frames":[[0.5,{ZERO_POSE}],[0.5,{}],[0,{ZERO_POSE}]]}}"#,
+        ZERO_POSE.replacen("1,0,0,0, 0,", "0.995,0,0,0.0998, -0.5,", 1)
+    );
     let smooth = kinematics::check_clip(&ClipFile::parse(&text, "s.txt".as_ref(), &s).unwrap(), &s);
     assert!(smooth.loop_closes_smoothly, "{:?}", smooth.warnings);
 }

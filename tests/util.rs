@@ -8,12 +8,17 @@ use kinematics::{Clip, ClipOptions, LoopMode, Pose, Skeleton, humanoid3d};
 
 /// A clip shipped in `motions/`.
 pub fn motion(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("motions").join(format!("humanoid3d_{name}.txt"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("motions")
+        .join(format!("humanoid3d_{name}.txt"))
 }
 
 /// A file in `../shared` (CI has it beside the checkout).
 pub fn shared(rel: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join("shared").join(rel)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join("shared")
+        .join(rel)
 }
 
 /// humanoid3d and a shipped clip.
@@ -24,7 +29,13 @@ pub fn load(name: &str) -> (Skeleton, Clip) {
 }
 
 /// A clip whose frames come from `f(t)` at the given times.
-pub fn synthetic(skeleton: &Skeleton, times: &[f64], loop_mode: LoopMode, options: ClipOptions, f: impl Fn(f64, &mut Pose)) -> Clip {
+pub fn synthetic(
+    skeleton: &Skeleton,
+    times: &[f64],
+    loop_mode: LoopMode,
+    options: ClipOptions,
+    f: impl Fn(f64, &mut Pose),
+) -> Clip {
     let poses = times
         .iter()
         .map(|&t| {
@@ -34,7 +45,15 @@ pub fn synthetic(skeleton: &Skeleton, times: &[f64], loop_mode: LoopMode, option
             p
         })
         .collect();
-    Clip::from_frames("synthetic".into(), loop_mode, times.to_vec(), poses, skeleton, options, None)
+    Clip::from_frames(
+        "synthetic".into(),
+        loop_mode,
+        times.to_vec(),
+        poses,
+        skeleton,
+        options,
+        None,
+    )
 }
 
 /// Writes `text` to a fresh temporary file named `name` and returns its path.

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::Deserialize;
 
-use crate::skeleton::{AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError};
+use crate::skeleton::{
+    AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError,
+};
 
 /// A character or controller file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -173,7 +175,10 @@ pub struct CharacterFiles<'a> {
 }
 
 fn read(path: &Path) -> Result<String, CharacterFileError> {
-    std::fs::read_to_string(path).map_err(|source| CharacterFileError::Io { path: path.to_owned(), source })
+    std::fs::read_to_string(path).map_err(|source| CharacterFileError::Io {
+        path: path.to_owned(),
+        source,
+    })
 }
 
 /// Loads a DeepMimic character (and controller) into a [`Skeleton`].
@@ -181,7 +186,10 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
     let path = files.character;
     let text = read(path)?;
     let json: CharacterJson =
-        serde_json::from_str(&text).map_err(|source| CharacterFileError::Json { path: path.to_owned(), source })?;
+        serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
+            path: path.to_owned(),
+            source,
+        })?;
     let field = |item, index, name: &str, field, message: String| CharacterFileError::Field {
         path: path.to_owned(),
         item,
@@ -194,7 +202,13 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
     let mut joints = Vec::with_capacity(json.skeleton.joints.len());
     for (i, j) in json.skeleton.joints.iter().enumerate() {
         if j.id != i as i64 {
-            return Err(field("joint", i, &j.name, "ID", format!("expected {i} (joints listed in ID order), found {}", j.id)));
+            return Err(field(
+                "joint",
+                i,
+                &j.name,
+                "ID",
+                format!("expected {i} (joints listed in ID order), found {}", j.id),
+            ));
         }
         let kind = match j.kind.as_str() {
             "none" => JointKind::Root,
@@ -212,21 +226,60 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
             }
         };
         if [j.attach_theta_x, j.attach_theta_y, j.attach_theta_z] != [0.0; 3] {
-            return Err(field("joint", i, &j.name, "AttachTheta", "non-zero attach rotations are not supported".into()));
+            return Err(field(
+                "joint",
+                i,
+                &j.name,
+                "AttachTheta",
+                "non-zero attach rotations are not supported".into(),
+            ));
         }
         let parent = match j.parent {
             -1 => None,
             p if p >= 0 => Some(JointId(p as usize)),
-            p => return Err(field("joint", i, &j.name, "Parent", format!("expected -1 or a joint ID, found {p}"))),
+            p => {
+                return Err(field(
+                    "joint",
+                    i,
+                    &j.name,
+                    "Parent",
+                    format!("expected -1 or a joint ID, found {p}"),
+                ));
+            }
         };
-        let nums = [j.attach_x, j.attach_y, j.attach_z, j.lim_low0, j.lim_high0, j.lim_low1, j.lim_high1, j.lim_low2, j.lim_high2, j.diff_weight];
+        let nums = [
+            j.attach_x,
+            j.attach_y,
+            j.attach_z,
+            j.lim_low0,
+            j.lim_high0,
+            j.lim_low1,
+            j.lim_high1,
+            j.lim_low2,
+            j.lim_high2,
+            j.diff_weight,
+        ];
         if nums.iter().any(|v| !v.is_finite()) {
-            return Err(field("joint", i, &j.name, "Attach/Lim/DiffWeight", "expected finite numbers".into()));
+            return Err(field(
+                "joint",
+                i,
+                &j.name,
+                "Attach/Lim/DiffWeight",
+                "expected finite numbers".into(),
+            ));
         }
         let torque_limit_nm = match j.torque_lim {
             None => f32::INFINITY,
             Some(t) if t >= 0.0 => t as f32,
-            Some(t) => return Err(field("joint", i, &j.name, "TorqueLim", format!("expected >= 0, found {t}"))),
+            Some(t) => {
+                return Err(field(
+                    "joint",
+                    i,
+                    &j.name,
+                    "TorqueLim",
+                    format!("expected >= 0, found {t}"),
+                ));
+            }
         };
         joints.push(Joint {
             name: j.name.clone(),
@@ -248,25 +301,60 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
     let mut bodies = Vec::with_capacity(json.body_defs.len());
     for (i, b) in json.body_defs.iter().enumerate() {
         if b.id != i as i64 {
-            return Err(field("body", i, &b.name, "ID", format!("expected {i} (bodies listed in ID order), found {}", b.id)));
+            return Err(field(
+                "body",
+                i,
+                &b.name,
+                "ID",
+                format!("expected {i} (bodies listed in ID order), found {}", b.id),
+            ));
         }
         if [b.attach_theta_x, b.attach_theta_y, b.attach_theta_z] != [0.0; 3] {
-            return Err(field("body", i, &b.name, "AttachTheta", "non-zero attach rotations are not supported".into()));
+            return Err(field(
+                "body",
+                i,
+                &b.name,
+                "AttachTheta",
+                "non-zero attach rotations are not supported".into(),
+            ));
         }
         let positive = |v: f64, f: &'static str| {
-            if v.is_finite() && v > 0.0 { Ok(v as f32) } else { Err(field("body", i, &b.name, f, format!("expected a positive size, found {v}"))) }
+            if v.is_finite() && v > 0.0 {
+                Ok(v as f32)
+            } else {
+                Err(field(
+                    "body",
+                    i,
+                    &b.name,
+                    f,
+                    format!("expected a positive size, found {v}"),
+                ))
+            }
         };
         let shape = match b.shape.as_str() {
-            "sphere" => Shape::Sphere { radius_m: 0.5 * positive(b.param0, "Param0")? },
+            "sphere" => Shape::Sphere {
+                radius_m: 0.5 * positive(b.param0, "Param0")?,
+            },
             "capsule" => Shape::Capsule {
                 radius_m: 0.5 * positive(b.param0, "Param0")?,
                 cylinder_length_m: positive(b.param1, "Param1")?,
             },
             "box" => Shape::Box {
-                half_extents_m: 0.5 * Vec3::new(positive(b.param0, "Param0")?, positive(b.param1, "Param1")?, positive(b.param2, "Param2")?),
+                half_extents_m: 0.5
+                    * Vec3::new(
+                        positive(b.param0, "Param0")?,
+                        positive(b.param1, "Param1")?,
+                        positive(b.param2, "Param2")?,
+                    ),
             },
             other => {
-                return Err(field("body", i, &b.name, "Shape", format!("expected sphere, capsule or box; found {other:?}")));
+                return Err(field(
+                    "body",
+                    i,
+                    &b.name,
+                    "Shape",
+                    format!("expected sphere, capsule or box; found {other:?}"),
+                ));
             }
         };
         let fall_contact = match files.fall_contact_bodies {
@@ -285,7 +373,10 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
     if let Some(ctrl) = files.controller {
         let text = read(ctrl)?;
         let json: ControllerJson =
-            serde_json::from_str(&text).map_err(|source| CharacterFileError::Json { path: ctrl.to_owned(), source })?;
+            serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
+                path: ctrl.to_owned(),
+                source,
+            })?;
         for (i, pd) in json.pd_controllers.iter().enumerate() {
             let bad = |f, m: String| CharacterFileError::Field {
                 path: ctrl.to_owned(),
@@ -295,20 +386,47 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
                 field: f,
                 message: m,
             };
-            let Some(joint) = usize::try_from(pd.id).ok().and_then(|id| joints.get_mut(id)) else {
-                return Err(bad("ID", format!("expected a joint ID below {}, found {}", json.pd_controllers.len(), pd.id)));
+            let Some(joint) = usize::try_from(pd.id)
+                .ok()
+                .and_then(|id| joints.get_mut(id))
+            else {
+                return Err(bad(
+                    "ID",
+                    format!(
+                        "expected a joint ID below {}, found {}",
+                        json.pd_controllers.len(),
+                        pd.id
+                    ),
+                ));
             };
             if joint.name != pd.name {
-                return Err(bad("Name", format!("joint {} is called {:?}", pd.id, joint.name)));
+                return Err(bad(
+                    "Name",
+                    format!("joint {} is called {:?}", pd.id, joint.name),
+                ));
             }
             if !(pd.kp.is_finite() && pd.kp >= 0.0 && pd.kd.is_finite() && pd.kd >= 0.0) {
-                return Err(bad("Kp/Kd", format!("expected finite non-negative gains, found {} / {}", pd.kp, pd.kd)));
+                return Err(bad(
+                    "Kp/Kd",
+                    format!(
+                        "expected finite non-negative gains, found {} / {}",
+                        pd.kp, pd.kd
+                    ),
+                ));
             }
-            joint.gains = PdGains { kp_nm_per_rad: pd.kp as f32, kd_nm_s_per_rad: pd.kd as f32 };
+            joint.gains = PdGains {
+                kp_nm_per_rad: pd.kp as f32,
+                kd_nm_s_per_rad: pd.kd as f32,
+            };
         }
     }
 
     let skeleton = Skeleton { joints, bodies };
-    skeleton.validate().map_err(|source| CharacterFileError::Skeleton { path: path.to_owned(), source })?;
+    skeleton
+        .validate()
+        .map_err(|source| CharacterFileError::Skeleton {
+            path: path.to_owned(),
+            source,
+        })?;
     Ok(skeleton)
 }

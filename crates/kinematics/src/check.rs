@@ -90,7 +90,14 @@ pub struct ClipReport {
 /// Checks a parsed clip file against `skeleton`.
 #[must_use]
 pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
-    let clip = Clip::from_file(file, skeleton, ClipOptions { velocity_filter: crate::VelocityFilter::Off, ..ClipOptions::default() });
+    let clip = Clip::from_file(
+        file,
+        skeleton,
+        ClipOptions {
+            velocity_filter: crate::VelocityFilter::Off,
+            ..ClipOptions::default()
+        },
+    );
     let n = file.frames.len();
     let durations: Vec<f64> = file.frames[..n - 1].iter().map(|f| f[0]).collect();
     let mut sorted = durations.clone();
@@ -112,8 +119,16 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
             if (norm - 1.0).abs() > 1e-3 {
                 non_unit += 1;
             }
-            if worst.as_ref().is_none_or(|w| (norm - 1.0).abs() > (w.norm - 1.0).abs()) {
-                worst = Some(WorstQuaternion { frame: f, column: c, joint, norm });
+            if worst
+                .as_ref()
+                .is_none_or(|w| (norm - 1.0).abs() > (w.norm - 1.0).abs())
+            {
+                worst = Some(WorstQuaternion {
+                    frame: f,
+                    column: c,
+                    joint,
+                    norm,
+                });
             }
         }
     }
@@ -122,10 +137,15 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
     let mut world = WorldPose::new(skeleton);
     let mut lowest = Vec::with_capacity(n);
     for i in 0..n {
-        world.update_positions(skeleton, clip.frame_pose(i));
+        world.update_positions(clip.frame_pose(i));
         lowest.push(world.lowest_point_m(skeleton));
     }
-    let (low_frame, low) = lowest.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap_or((0, 0.0));
+    let (low_frame, low) = lowest
+        .iter()
+        .copied()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
     let below = lowest.iter().filter(|&&y| y < -1e-3).count();
 
     let (first, last) = (clip.frame_pose(0), clip.frame_pose(n - 1));
@@ -135,7 +155,10 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
     let heading_drift = wrap_pi(h1 - h0);
     // Root tilt gap with the heading drift taken out, then every joint.
     let unyawed = crate::math::heading_rotation(-heading_drift) * last.root_rot_world;
-    let mut gap = (angle_between(first.root_rot_world, unyawed), "root".to_owned());
+    let mut gap = (
+        angle_between(first.root_rot_world, unyawed),
+        "root".to_owned(),
+    );
     for (j, joint) in skeleton.joints.iter().enumerate() {
         if joint.kind.is_actuated() {
             let g = angle_between(first.joint_rot_local[j], last.joint_rot_local[j]);
@@ -152,20 +175,30 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
             .iter()
             .enumerate()
             .filter(|(_, j)| j.kind != JointKind::Fixed && j.kind != JointKind::Root)
-            .map(|(i, _)| (a.joint_angvel_local_rad_per_s[i] - b.joint_angvel_local_rad_per_s[i]).length())
+            .map(|(i, _)| {
+                (a.joint_angvel_local_rad_per_s[i] - b.joint_angvel_local_rad_per_s[i]).length()
+            })
             .fold(0.0_f32, f32::max)
     };
     // Frame n-1 copies n-2's velocity; compare the last real difference with the first.
     let loop_jump = jump(clip.frame_velocity(n - 2), clip.frame_velocity(0));
-    let inner_jump = (0..n.saturating_sub(2)).map(|i| jump(clip.frame_velocity(i), clip.frame_velocity(i + 1))).fold(0.0_f32, f32::max);
-    let smooth = gap.0 < 0.1 && height_gap.abs() < 0.02 && loop_jump <= inner_jump.max(1e-3) * 1.0001;
+    let inner_jump = (0..n.saturating_sub(2))
+        .map(|i| jump(clip.frame_velocity(i), clip.frame_velocity(i + 1)))
+        .fold(0.0_f32, f32::max);
+    let smooth =
+        gap.0 < 0.1 && height_gap.abs() < 0.02 && loop_jump <= inner_jump.max(1e-3) * 1.0001;
 
     let mut warnings = Vec::new();
     if !irregular_frames.is_empty() {
-        warnings.push(format!("frame durations vary (median {median:.6} s, range {:.6}..{:.6} s)", frame_s_range[0], frame_s_range[1]));
+        warnings.push(format!(
+            "frame durations vary (median {median:.6} s, range {:.6}..{:.6} s)",
+            frame_s_range[0], frame_s_range[1]
+        ));
     }
     if non_unit > 0 {
-        warnings.push(format!("{non_unit} quaternion(s) are not unit length (normalised on load)"));
+        warnings.push(format!(
+            "{non_unit} quaternion(s) are not unit length (normalised on load)"
+        ));
     }
     if below > 0 {
         warnings.push(format!("{below} frame(s) put a body more than 1 mm into the ground (lowest {:.4} m at frame {low_frame})", low));
@@ -242,7 +275,11 @@ impl ClipReport {
         );
         let _ = writeln!(s, "  non-unit quaternions {}", self.non_unit_quaternions);
         if let Some(w) = &self.worst_quaternion {
-            let _ = writeln!(s, "    worst              frame {}, column {} ({}): norm {:.6}", w.frame, w.column, w.joint, w.norm);
+            let _ = writeln!(
+                s,
+                "    worst              frame {}, column {} ({}): norm {:.6}",
+                w.frame, w.column, w.joint, w.norm
+            );
         }
         let _ = writeln!(
             s,
@@ -250,15 +287,35 @@ impl ClipReport {
             self.lowest_point_m.0, self.lowest_point_m.1, self.frames_below_ground
         );
         let d = self.root_drift_per_cycle_m;
-        let _ = writeln!(s, "  root drift / cycle   ({:.3}, {:.3}, {:.3}) m", d[0], d[1], d[2]);
-        let _ = writeln!(s, "  heading drift / cycle {:.4} rad", self.heading_drift_per_cycle_rad);
+        let _ = writeln!(
+            s,
+            "  root drift / cycle   ({:.3}, {:.3}, {:.3}) m",
+            d[0], d[1], d[2]
+        );
+        let _ = writeln!(
+            s,
+            "  heading drift / cycle {:.4} rad",
+            self.heading_drift_per_cycle_rad
+        );
         let _ = writeln!(
             s,
             "  loop closure         pose gap {:.4} rad ({}), height gap {:.4} m, velocity jump {:.2} rad/s (inner max {:.2})",
-            self.loop_pose_gap_rad, self.loop_pose_gap_joint, self.loop_height_gap_m, self.loop_velocity_jump_rad_per_s, self.max_inner_velocity_jump_rad_per_s
+            self.loop_pose_gap_rad,
+            self.loop_pose_gap_joint,
+            self.loop_height_gap_m,
+            self.loop_velocity_jump_rad_per_s,
+            self.max_inner_velocity_jump_rad_per_s
         );
         if self.loop_mode == LoopMode::Wrap {
-            let _ = writeln!(s, "  loop closes smoothly {}", if self.loop_closes_smoothly { "yes" } else { "no" });
+            let _ = writeln!(
+                s,
+                "  loop closes smoothly {}",
+                if self.loop_closes_smoothly {
+                    "yes"
+                } else {
+                    "no"
+                }
+            );
         }
         if self.warnings.is_empty() {
             let _ = writeln!(s, "  no warnings");

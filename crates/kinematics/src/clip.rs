@@ -60,7 +60,10 @@ pub struct ClipOptions {
 
 impl Default for ClipOptions {
     fn default() -> Self {
-        ClipOptions { velocity_filter: VelocityFilter::DeepMimic, cycle_offset: CycleOffset::Horizontal }
+        ClipOptions {
+            velocity_filter: VelocityFilter::DeepMimic,
+            cycle_offset: CycleOffset::Horizontal,
+        }
     }
 }
 
@@ -94,8 +97,16 @@ pub struct ClipTime {
 
 impl Clip {
     /// Reads a clip file for `skeleton`.
-    pub fn load(path: &Path, skeleton: &Skeleton, options: ClipOptions) -> Result<Self, ClipFileError> {
-        Ok(Self::from_file(&ClipFile::read(path, skeleton)?, skeleton, options))
+    pub fn load(
+        path: &Path,
+        skeleton: &Skeleton,
+        options: ClipOptions,
+    ) -> Result<Self, ClipFileError> {
+        Ok(Self::from_file(
+            &ClipFile::read(path, skeleton)?,
+            skeleton,
+            options,
+        ))
     }
 
     /// Builds a clip from a parsed file (which has already been validated for this skeleton).
@@ -114,9 +125,21 @@ impl Clip {
         let name = file
             .path
             .file_stem()
-            .map(|s| s.to_string_lossy().trim_start_matches("humanoid3d_").to_owned())
+            .map(|s| {
+                s.to_string_lossy()
+                    .trim_start_matches("humanoid3d_")
+                    .to_owned()
+            })
             .unwrap_or_default();
-        Self::from_frames(name, file.loop_mode, times_s, poses, skeleton, options, file.vel_filter_cutoff_hz)
+        Self::from_frames(
+            name,
+            file.loop_mode,
+            times_s,
+            poses,
+            skeleton,
+            options,
+            file.vel_filter_cutoff_hz,
+        )
     }
 
     /// Builds a clip from poses at increasing times (`times_s[0]` is shifted to 0).
@@ -134,24 +157,41 @@ impl Clip {
         options: ClipOptions,
         file_cutoff_hz: Option<f64>,
     ) -> Self {
-        assert!(poses.len() >= 2 && poses.len() == times_s.len(), "a clip needs >= 2 frames with one time each");
+        assert!(
+            poses.len() >= 2 && poses.len() == times_s.len(),
+            "a clip needs >= 2 frames with one time each"
+        );
         let t0 = times_s[0];
         times_s.iter_mut().for_each(|t| *t -= t0);
-        assert!(times_s.windows(2).all(|w| w[1] > w[0]), "frame times must increase");
+        assert!(
+            times_s.windows(2).all(|w| w[1] > w[0]),
+            "frame times must increase"
+        );
         let mut velocities = frame_velocities(skeleton, &times_s, &poses);
         let cutoff = match options.velocity_filter {
-            VelocityFilter::DeepMimic => Some(file_cutoff_hz.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ)),
+            VelocityFilter::DeepMimic => {
+                Some(file_cutoff_hz.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ))
+            }
             VelocityFilter::Off => None,
             VelocityFilter::CutoffHz(hz) => Some(hz),
         };
         if let Some(hz) = cutoff {
             filter_velocities(&mut velocities, times_s[1] - times_s[0], hz);
         }
-        let mut cycle_offset_m = poses[poses.len() - 1].root_pos_world_m - poses[0].root_pos_world_m;
+        let mut cycle_offset_m =
+            poses[poses.len() - 1].root_pos_world_m - poses[0].root_pos_world_m;
         if options.cycle_offset == CycleOffset::Horizontal {
             cycle_offset_m.y = 0.0;
         }
-        Clip { name, loop_mode, times_s, poses, velocities, cycle_offset_m, vel_filter_cutoff_hz: cutoff }
+        Clip {
+            name,
+            loop_mode,
+            times_s,
+            poses,
+            velocities,
+            cycle_offset_m,
+            vel_filter_cutoff_hz: cutoff,
+        }
     }
 
     /// How the clip continues past its end.
@@ -223,7 +263,11 @@ impl Clip {
                 let c = (t_s / dur).floor();
                 let local = (t_s - c * dur).clamp(0.0, dur);
                 // Rounding can land exactly on T; that is the start of the next cycle.
-                if local >= dur { (c as i64 + 1, 0.0, false) } else { (c as i64, local, false) }
+                if local >= dur {
+                    (c as i64 + 1, 0.0, false)
+                } else {
+                    (c as i64, local, false)
+                }
             }
             LoopMode::None => (0, t_s.clamp(0.0, dur), !(0.0..=dur).contains(&t_s)),
         };
@@ -231,7 +275,13 @@ impl Clip {
         let frame = (self.times_s.partition_point(|&t| t <= local_s).max(1) - 1).min(n - 2);
         let (t0, t1) = (self.times_s[frame], self.times_s[frame + 1]);
         let u = (((local_s - t0) / (t1 - t0)) as f32).clamp(0.0, 1.0);
-        ClipTime { cycle, local_s, frame, u, clamped }
+        ClipTime {
+            cycle,
+            local_s,
+            frame,
+            u,
+            clamped,
+        }
     }
 
     /// Samples the pose at `t_s` into `pose` (allocation-free).
@@ -241,7 +291,13 @@ impl Clip {
     }
 
     /// Samples pose and velocity at `t_s` (allocation-free).
-    pub fn sample(&self, t_s: f64, skeleton: &Skeleton, pose: &mut Pose, velocity: &mut PoseVelocity) {
+    pub fn sample(
+        &self,
+        t_s: f64,
+        skeleton: &Skeleton,
+        pose: &mut Pose,
+        velocity: &mut PoseVelocity,
+    ) {
         let at = self.locate(t_s);
         self.pose_at(&at, skeleton, pose);
         if at.clamped {
@@ -250,8 +306,12 @@ impl Clip {
         }
         let (a, b) = (&self.velocities[at.frame], &self.velocities[at.frame + 1]);
         let u = at.u;
-        velocity.root_linvel_world_m_per_s = a.root_linvel_world_m_per_s.lerp(b.root_linvel_world_m_per_s, u);
-        velocity.root_angvel_world_rad_per_s = a.root_angvel_world_rad_per_s.lerp(b.root_angvel_world_rad_per_s, u);
+        velocity.root_linvel_world_m_per_s = a
+            .root_linvel_world_m_per_s
+            .lerp(b.root_linvel_world_m_per_s, u);
+        velocity.root_angvel_world_rad_per_s = a
+            .root_angvel_world_rad_per_s
+            .lerp(b.root_angvel_world_rad_per_s, u);
         for ((out, va), vb) in velocity
             .joint_angvel_local_rad_per_s
             .iter_mut()
@@ -277,7 +337,9 @@ impl Clip {
         pose.root_rot_world = slerp_shortest(a.root_rot_world, b.root_rot_world, u);
         for (j, joint) in skeleton.joints.iter().enumerate() {
             pose.joint_rot_local[j] = match joint.kind {
-                JointKind::Spherical | JointKind::Revolute => slerp_shortest(a.joint_rot_local[j], b.joint_rot_local[j], u),
+                JointKind::Spherical | JointKind::Revolute => {
+                    slerp_shortest(a.joint_rot_local[j], b.joint_rot_local[j], u)
+                }
                 JointKind::Root | JointKind::Fixed => a.joint_rot_local[j],
             };
         }

@@ -69,7 +69,9 @@ pub enum ClipFileError {
         found: usize,
     },
     /// A frame is not an array of the expected width.
-    #[error("{path}: frame {frame}: expected an array of {expected} numbers (duration + {pose} pose values), found {found}")]
+    #[error(
+        "{path}: frame {frame}: expected an array of {expected} numbers (duration + {pose} pose values), found {found}"
+    )]
     FrameWidth {
         /// The file.
         path: PathBuf,
@@ -83,7 +85,9 @@ pub enum ClipFileError {
         found: String,
     },
     /// A value that is not a finite number.
-    #[error("{path}: frame {frame}, column {column} ({meaning}): expected a finite number, found {found}")]
+    #[error(
+        "{path}: frame {frame}, column {column} ({meaning}): expected a finite number, found {found}"
+    )]
     NotFinite {
         /// The file.
         path: PathBuf,
@@ -97,7 +101,9 @@ pub enum ClipFileError {
         found: String,
     },
     /// A frame duration that is zero or negative (every frame but the last must move time forward).
-    #[error("{path}: frame {frame}, column 0 (frame duration): expected a positive duration in seconds, found {found}")]
+    #[error(
+        "{path}: frame {frame}, column 0 (frame duration): expected a positive duration in seconds, found {found}"
+    )]
     Duration {
         /// The file.
         path: PathBuf,
@@ -178,19 +184,35 @@ pub fn quaternion_columns(skeleton: &Skeleton) -> Vec<(usize, String)> {
 impl ClipFile {
     /// Reads and validates a clip file for `skeleton`.
     pub fn read(path: &Path, skeleton: &Skeleton) -> Result<Self, ClipFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ClipFileError::Io { path: path.to_owned(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ClipFileError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
         Self::parse(&text, path, skeleton)
     }
 
     /// Parses clip JSON; `path` is only used in errors.
     pub fn parse(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Self, ClipFileError> {
         let p = || path.to_owned();
-        let root: Value = serde_json::from_str(text).map_err(|source| ClipFileError::Json { path: p(), source })?;
+        let root: Value = serde_json::from_str(text)
+            .map_err(|source| ClipFileError::Json { path: p(), source })?;
         let Value::Object(map) = root else {
-            return Err(ClipFileError::Key { path: p(), key: String::new(), message: "expected a JSON object at the top level".into() });
+            return Err(ClipFileError::Key {
+                path: p(),
+                key: String::new(),
+                message: "expected a JSON object at the top level".into(),
+            });
         };
         for key in map.keys() {
-            if !["Loop", "Frames", "VelFilterCutoff", "RightJoints", "LeftJoints"].contains(&key.as_str()) {
+            if ![
+                "Loop",
+                "Frames",
+                "VelFilterCutoff",
+                "RightJoints",
+                "LeftJoints",
+            ]
+            .contains(&key.as_str())
+            {
                 return Err(ClipFileError::Key {
                     path: p(),
                     key: key.clone(),
@@ -201,24 +223,61 @@ impl ClipFile {
         let loop_mode = match map.get("Loop") {
             Some(Value::String(s)) if s == "wrap" => LoopMode::Wrap,
             Some(Value::String(s)) if s == "none" => LoopMode::None,
-            Some(Value::String(s)) => return Err(ClipFileError::UnknownLoopMode { path: p(), found: s.clone() }),
-            Some(other) => return Err(ClipFileError::UnknownLoopMode { path: p(), found: other.to_string() }),
-            None => return Err(ClipFileError::Key { path: p(), key: "Loop".into(), message: "missing (expected \"wrap\" or \"none\")".into() }),
+            Some(Value::String(s)) => {
+                return Err(ClipFileError::UnknownLoopMode {
+                    path: p(),
+                    found: s.clone(),
+                });
+            }
+            Some(other) => {
+                return Err(ClipFileError::UnknownLoopMode {
+                    path: p(),
+                    found: other.to_string(),
+                });
+            }
+            None => {
+                return Err(ClipFileError::Key {
+                    path: p(),
+                    key: "Loop".into(),
+                    message: "missing (expected \"wrap\" or \"none\")".into(),
+                });
+            }
         };
         let vel_filter_cutoff_hz = match map.get("VelFilterCutoff") {
             None => None,
             Some(v) => match v.as_f64() {
                 Some(hz) if hz.is_finite() && hz > 0.0 => Some(hz),
-                _ => return Err(ClipFileError::Key { path: p(), key: "VelFilterCutoff".into(), message: format!("expected a positive number of Hz, found {v}") }),
+                _ => {
+                    return Err(ClipFileError::Key {
+                        path: p(),
+                        key: "VelFilterCutoff".into(),
+                        message: format!("expected a positive number of Hz, found {v}"),
+                    });
+                }
             },
         };
         let frames_json = match map.get("Frames") {
             Some(Value::Array(a)) => a,
-            Some(other) => return Err(ClipFileError::Key { path: p(), key: "Frames".into(), message: format!("expected an array of frames, found {}", kind_of(other)) }),
-            None => return Err(ClipFileError::Key { path: p(), key: "Frames".into(), message: "missing".into() }),
+            Some(other) => {
+                return Err(ClipFileError::Key {
+                    path: p(),
+                    key: "Frames".into(),
+                    message: format!("expected an array of frames, found {}", kind_of(other)),
+                });
+            }
+            None => {
+                return Err(ClipFileError::Key {
+                    path: p(),
+                    key: "Frames".into(),
+                    message: "missing".into(),
+                });
+            }
         };
         if frames_json.len() < 2 {
-            return Err(ClipFileError::TooFewFrames { path: p(), found: frames_json.len() });
+            return Err(ClipFileError::TooFewFrames {
+                path: p(),
+                found: frames_json.len(),
+            });
         }
         let pose = skeleton.pose_width();
         let width = pose + 1;
@@ -230,7 +289,13 @@ impl ClipFile {
                 other => Some(kind_of(other).to_owned()),
             };
             if let Some(found) = found {
-                return Err(ClipFileError::FrameWidth { path: p(), frame: f, expected: width, pose, found });
+                return Err(ClipFileError::FrameWidth {
+                    path: p(),
+                    frame: f,
+                    expected: width,
+                    pose,
+                    found,
+                });
             }
             let values = frame.as_array().expect("checked above");
             let mut row = Vec::with_capacity(width);
@@ -238,25 +303,50 @@ impl ClipFile {
                 match v.as_f64() {
                     Some(x) if x.is_finite() => row.push(x),
                     _ => {
-                        return Err(ClipFileError::NotFinite { path: p(), frame: f, column: c, meaning: column_meaning(skeleton, c), found: v.to_string() });
+                        return Err(ClipFileError::NotFinite {
+                            path: p(),
+                            frame: f,
+                            column: c,
+                            meaning: column_meaning(skeleton, c),
+                            found: v.to_string(),
+                        });
                     }
                 }
             }
             if f + 1 < frames_json.len() && row[0] <= 0.0 {
-                return Err(ClipFileError::Duration { path: p(), frame: f, found: row[0] });
+                return Err(ClipFileError::Duration {
+                    path: p(),
+                    frame: f,
+                    found: row[0],
+                });
             }
             if row[0] < 0.0 {
-                return Err(ClipFileError::Duration { path: p(), frame: f, found: row[0] });
+                return Err(ClipFileError::Duration {
+                    path: p(),
+                    frame: f,
+                    found: row[0],
+                });
             }
             for (c, meaning) in quaternion_columns(skeleton) {
                 let norm = row[c..c + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
                 if norm < 1e-6 {
-                    return Err(ClipFileError::ZeroQuaternion { path: p(), frame: f, column: c, meaning, norm });
+                    return Err(ClipFileError::ZeroQuaternion {
+                        path: p(),
+                        frame: f,
+                        column: c,
+                        meaning,
+                        norm,
+                    });
                 }
             }
             frames.push(row);
         }
-        Ok(ClipFile { path: path.to_owned(), loop_mode, vel_filter_cutoff_hz, frames })
+        Ok(ClipFile {
+            path: path.to_owned(),
+            loop_mode,
+            vel_filter_cutoff_hz,
+            frames,
+        })
     }
 }
 

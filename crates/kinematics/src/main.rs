@@ -46,10 +46,20 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<ExitCode> {
-    let Command::Check { files, json, character, controller, strict } = cli.command;
+    let Command::Check {
+        files,
+        json,
+        character,
+        controller,
+        strict,
+    } = cli.command;
     let skeleton = match &character {
-        Some(c) => load_character(&CharacterFiles { character: c, controller: controller.as_deref(), fall_contact_bodies: None })
-            .context("loading the character")?,
+        Some(c) => load_character(&CharacterFiles {
+            character: c,
+            controller: controller.as_deref(),
+            fall_contact_bodies: None,
+        })
+        .context("loading the character")?,
         None => humanoid3d(),
     };
     let mut failed = false;

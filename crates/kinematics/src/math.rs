@@ -28,6 +28,42 @@ pub fn canonical(q: Quat) -> Quat {
     if q.w < 0.0 { -q } else { q }
 }
 
+/// `atan(z)` for `z` in `[0, 1]`: an odd degree-15 polynomial fitted (near-minimax, Chebyshev nodes
+/// with Lawson reweighting) to `atan` on `[0, 1]`. Measured error below 2e-7 rad when evaluated in f32,
+/// i.e. at f32 resolution; about 5× cheaper than libm's `atan2f`, and the pose reward calls it for every
+/// joint of both characters.
+#[inline]
+#[must_use]
+pub fn atan_unit(z: f32) -> f32 {
+    const C: [f32; 8] = [
+        0.999_999_34,
+        -0.333_298_6,
+        0.199_465_66,
+        -0.139_086_3,
+        0.096_422,
+        -0.055_912_334,
+        0.021_862_954,
+        -0.004_054_564_5,
+    ];
+    let z2 = z * z;
+    let mut p = C[7];
+    for &c in C[..7].iter().rev() {
+        p = p.mul_add(z2, c);
+    }
+    z * p
+}
+
+/// `atan2(y, x)` for `y, x >= 0`, in `[0, π/2]`, via [`atan_unit`]. Returns 0 when both are 0.
+#[inline]
+#[must_use]
+pub fn atan2_first_quadrant(y: f32, x: f32) -> f32 {
+    if y <= x {
+        if x == 0.0 { 0.0 } else { atan_unit(y / x) }
+    } else {
+        std::f32::consts::FRAC_PI_2 - atan_unit(x / y)
+    }
+}
+
 /// Angle of a unit quaternion's rotation, on the shortest arc, in `[0, π]`.
 ///
 /// Computed as `2·atan2(|v|, |w|)`, which stays accurate for tiny angles where `2·acos(w)` does not,
@@ -36,7 +72,7 @@ pub fn canonical(q: Quat) -> Quat {
 #[must_use]
 pub fn rotation_angle(q: Quat) -> f32 {
     let v = Vec3::new(q.x, q.y, q.z).length();
-    2.0 * v.atan2(q.w.abs())
+    2.0 * atan2_first_quadrant(v, q.w.abs())
 }
 
 /// Shortest-arc angle between two unit quaternions, in `[0, π]`: the angle of `a⁻¹·b`.
@@ -44,6 +80,22 @@ pub fn rotation_angle(q: Quat) -> f32 {
 #[must_use]
 pub fn angle_between(a: Quat, b: Quat) -> f32 {
     rotation_angle(a.conjugate() * b)
+}
+
+/// Squared shortest-arc angle between two unit quaternions (rad²), from dot products alone: the
+/// relative rotation `a⁻¹·b` has `|w| = |a·b|` and, by Lagrange's identity, `|v|² = |a|²|b|² − w²`
+/// (exactly 0 for equal or opposite inputs, whatever their rounding). The reward's hot path uses this;
+/// it agrees with [`angle_between`]² to 2e-6 rad² (the cancellation in `|v|²` costs precision only
+/// where θ² is itself that small).
+#[inline]
+#[must_use]
+pub fn angle_between_squared(a: Quat, b: Quat) -> f32 {
+    let w = a.dot(b).abs();
+    let v = (a.length_squared() * b.length_squared() - w * w)
+        .max(0.0)
+        .sqrt();
+    let theta = 2.0 * atan2_first_quadrant(v, w);
+    theta * theta
 }
 
 /// Rotation vector (axis × angle, the quaternion log map) on the shortest arc: `|result| <= π`.
@@ -92,6 +144,26 @@ pub fn heading_rotation(heading_rad: f32) -> Quat {
 #[must_use]
 pub fn world_to_heading(heading_rad: f32) -> Quat {
     Quat::from_rotation_y(-heading_rad)
+}
+
+/// [`world_to_heading`] of a rotation's own heading, without trigonometric calls: the half-angle
+/// formulas on the pelvis x axis projected onto the ground. Falls back to the identity when that axis
+/// points straight up or down (heading undefined).
+#[inline]
+#[must_use]
+pub fn world_to_heading_of(q: Quat) -> Quat {
+    let d = q * Vec3::X;
+    let len = (d.x * d.x + d.z * d.z).sqrt();
+    if len < 1e-9 {
+        return Quat::IDENTITY;
+    }
+    // Heading h: cos h = d.x/len, sin h = -d.z/len. Rotation by -h about y: (0, -sin(h/2), 0, cos(h/2)).
+    let c = d.x / len;
+    let half_cos = (0.5 * (1.0 + c)).max(0.0).sqrt();
+    let half_sin = (0.5 * (1.0 - c)).max(0.0).sqrt();
+    // sign(sin h) = sign(-d.z); sin(h/2) takes the sign of sin h for h in (-π, π].
+    let half_sin = if d.z > 0.0 { -half_sin } else { half_sin };
+    Quat::from_xyzw(0.0, -half_sin, 0.0, half_cos)
 }
 
 /// Rotation about the local z axis by `angle_rad`: how a revolute joint's angle becomes a rotation.
@@ -146,6 +218,41 @@ mod tests {
     use super::*;
 
     #[test]
+    fn atan_polynomial_is_accurate_to_f32_resolution() {
+        let mut worst = 0.0_f64;
+        for i in 0..=200_000 {
+            let z = i as f64 / 200_000.0;
+            worst = worst.max((f64::from(atan_unit(z as f32)) - z.atan()).abs());
+        }
+        assert!(worst < 2e-7, "max error {worst}");
+        for (y, x) in [
+            (0.0_f32, 0.0_f32),
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (3.0, 1.0),
+            (1.0, 3.0),
+            (1e-6, 1.0),
+        ] {
+            let e = (atan2_first_quadrant(y, x) - y.atan2(x)).abs();
+            assert!(e < 3e-7, "atan2({y}, {x}) off by {e}");
+        }
+    }
+
+    #[test]
+    fn squared_angle_from_dot_matches_the_exact_angle() {
+        let mut worst = 0.0_f32;
+        for i in 0..2000 {
+            let t = i as f32 * 0.0017;
+            let a = Quat::from_scaled_axis(Vec3::new(t.sin(), 0.3 * t, t.cos()) * 0.9);
+            let b =
+                a * Quat::from_axis_angle(Vec3::new(0.2, -1.0, 0.5).normalize(), t.powi(3) % 3.1);
+            let exact = angle_between(a, b);
+            worst = worst.max((angle_between_squared(a, b) - exact * exact).abs());
+        }
+        assert!(worst < 2e-6, "worst {worst}");
+    }
+
+    #[test]
     fn wxyz_round_trip() {
         let q = quat_from_wxyz([0.5, 0.5, -0.5, 0.5]);
         assert_eq!(q, Quat::from_xyzw(0.5, -0.5, 0.5, 0.5));
@@ -157,6 +264,20 @@ mod tests {
         for a in [-3.0_f32, -1.0, 0.0, 0.4, 2.5] {
             let q = Quat::from_rotation_y(a) * Quat::from_rotation_z(0.3);
             assert!((heading_rad(q) - a).abs() < 1e-5, "{a}");
+        }
+    }
+
+    #[test]
+    fn heading_rotation_without_trig_matches_the_angle() {
+        for a in [-3.1_f32, -2.0, -0.5, 0.0, 0.3, 1.7, 3.1] {
+            for tilt in [0.0_f32, 0.4, -1.0] {
+                let q = Quat::from_rotation_y(a)
+                    * Quat::from_rotation_x(tilt)
+                    * Quat::from_rotation_z(0.2);
+                let h = world_to_heading_of(q);
+                let expect = world_to_heading(heading_rad(q));
+                assert!(angle_between(h, expect) < 1e-5, "a {a} tilt {tilt}");
+            }
         }
     }
 

@@ -37,7 +37,18 @@ impl Pose {
     /// The rest pose: root at the origin, every rotation identity.
     #[must_use]
     pub fn identity(num_joints: usize) -> Self {
-        Pose { root_pos_world_m: Vec3::ZERO, root_rot_world: Quat::IDENTITY, joint_rot_local: vec![Quat::IDENTITY; num_joints] }
+        Pose {
+            root_pos_world_m: Vec3::ZERO,
+            root_rot_world: Quat::IDENTITY,
+            joint_rot_local: vec![Quat::IDENTITY; num_joints],
+        }
+    }
+
+    /// Copies `other` into `self` without allocating (both for the same skeleton).
+    pub fn copy_from(&mut self, other: &Pose) {
+        self.root_pos_world_m = other.root_pos_world_m;
+        self.root_rot_world = other.root_rot_world;
+        self.joint_rot_local.copy_from_slice(&other.joint_rot_local);
     }
 
     /// Reads a DeepMimic pose vector (the 43 numbers after a frame's duration for humanoid3d).
@@ -45,18 +56,27 @@ impl Pose {
     pub fn read_deepmimic(&mut self, skeleton: &Skeleton, values: &[f64]) {
         debug_assert_eq!(values.len(), skeleton.pose_width());
         let q = |o: usize| {
-            quat_from_wxyz([values[o] as f32, values[o + 1] as f32, values[o + 2] as f32, values[o + 3] as f32]).normalize()
+            quat_from_wxyz([
+                values[o] as f32,
+                values[o + 1] as f32,
+                values[o + 2] as f32,
+                values[o + 3] as f32,
+            ])
+            .normalize()
         };
         let mut o = 0;
         for (j, joint) in skeleton.joints.iter().enumerate() {
             match joint.kind {
                 JointKind::Root => {
-                    self.root_pos_world_m = Vec3::new(values[0] as f32, values[1] as f32, values[2] as f32);
+                    self.root_pos_world_m =
+                        Vec3::new(values[0] as f32, values[1] as f32, values[2] as f32);
                     self.root_rot_world = q(3);
                     self.joint_rot_local[j] = Quat::IDENTITY;
                 }
                 JointKind::Spherical => self.joint_rot_local[j] = q(o),
-                JointKind::Revolute => self.joint_rot_local[j] = revolute_rotation(values[o] as f32),
+                JointKind::Revolute => {
+                    self.joint_rot_local[j] = revolute_rotation(values[o] as f32)
+                }
                 JointKind::Fixed => self.joint_rot_local[j] = Quat::IDENTITY,
             }
             o += joint.kind.pose_width();
@@ -72,8 +92,12 @@ impl Pose {
                     out.extend(self.root_pos_world_m.to_array().map(f64::from));
                     out.extend(quat_to_wxyz(canonical(self.root_rot_world)).map(f64::from));
                 }
-                JointKind::Spherical => out.extend(quat_to_wxyz(canonical(self.joint_rot_local[j])).map(f64::from)),
-                JointKind::Revolute => out.push(f64::from(revolute_angle_rad(self.joint_rot_local[j]))),
+                JointKind::Spherical => {
+                    out.extend(quat_to_wxyz(canonical(self.joint_rot_local[j])).map(f64::from))
+                }
+                JointKind::Revolute => {
+                    out.push(f64::from(revolute_angle_rad(self.joint_rot_local[j])))
+                }
                 JointKind::Fixed => {}
             }
         }
@@ -89,6 +113,14 @@ impl PoseVelocity {
             root_angvel_world_rad_per_s: Vec3::ZERO,
             joint_angvel_local_rad_per_s: vec![Vec3::ZERO; num_joints],
         }
+    }
+
+    /// Copies `other` into `self` without allocating (both for the same skeleton).
+    pub fn copy_from(&mut self, other: &PoseVelocity) {
+        self.root_linvel_world_m_per_s = other.root_linvel_world_m_per_s;
+        self.root_angvel_world_rad_per_s = other.root_angvel_world_rad_per_s;
+        self.joint_angvel_local_rad_per_s
+            .copy_from_slice(&other.joint_angvel_local_rad_per_s);
     }
 
     /// Sets every velocity to zero.

@@ -67,7 +67,10 @@ pub struct AxisLimit {
 
 impl AxisLimit {
     /// DeepMimic's default for a missing limit: low 1, high 0, i.e. unlimited.
-    pub const NONE: AxisLimit = AxisLimit { low_rad: 1.0, high_rad: 0.0 };
+    pub const NONE: AxisLimit = AxisLimit {
+        low_rad: 1.0,
+        high_rad: 0.0,
+    };
 
     /// A limit from `low` to `high` (rad).
     #[must_use]
@@ -147,7 +150,10 @@ impl Shape {
     pub fn support_below(&self, rot: glam::Quat) -> f32 {
         match *self {
             Shape::Sphere { radius_m } => radius_m,
-            Shape::Capsule { radius_m, cylinder_length_m } => {
+            Shape::Capsule {
+                radius_m,
+                cylinder_length_m,
+            } => {
                 let axis = rot * Vec3::Y;
                 radius_m + 0.5 * cylinder_length_m * axis.y.abs()
             }
@@ -156,7 +162,9 @@ impl Shape {
                 let ax = rot * Vec3::X;
                 let ay = rot * Vec3::Y;
                 let az = rot * Vec3::Z;
-                half_extents_m.x * ax.y.abs() + half_extents_m.y * ay.y.abs() + half_extents_m.z * az.y.abs()
+                half_extents_m.x * ax.y.abs()
+                    + half_extents_m.y * ay.y.abs()
+                    + half_extents_m.z * az.y.abs()
             }
         }
     }
@@ -243,7 +251,10 @@ impl Skeleton {
             return Err(SkeletonError::Empty);
         }
         if self.joints.len() != self.bodies.len() {
-            return Err(SkeletonError::BodyCount { joints: self.joints.len(), bodies: self.bodies.len() });
+            return Err(SkeletonError::BodyCount {
+                joints: self.joints.len(),
+                bodies: self.bodies.len(),
+            });
         }
         for (i, j) in self.joints.iter().enumerate() {
             let is_root = j.kind == JointKind::Root;
@@ -251,23 +262,43 @@ impl Skeleton {
                 return Err(SkeletonError::Root {
                     index: i,
                     name: j.name.clone(),
-                    expected: if i == 0 { "the root (type none, parent -1)" } else { "a non-root joint with a parent" },
+                    expected: if i == 0 {
+                        "the root (type none, parent -1)"
+                    } else {
+                        "a non-root joint with a parent"
+                    },
                 });
             }
             if let Some(p) = j.parent
                 && p.0 >= i
             {
-                return Err(SkeletonError::ParentOrder { index: i, name: j.name.clone(), parent: p.0 });
+                return Err(SkeletonError::ParentOrder {
+                    index: i,
+                    name: j.name.clone(),
+                    parent: p.0,
+                });
             }
-            for (what, v) in [("diff weight", j.diff_weight), ("kp", j.gains.kp_nm_per_rad), ("kd", j.gains.kd_nm_s_per_rad)] {
+            for (what, v) in [
+                ("diff weight", j.diff_weight),
+                ("kp", j.gains.kp_nm_per_rad),
+                ("kd", j.gains.kd_nm_s_per_rad),
+            ] {
                 if !v.is_finite() || v < 0.0 {
-                    return Err(SkeletonError::BadNumber { what, name: j.name.clone(), value: v });
+                    return Err(SkeletonError::BadNumber {
+                        what,
+                        name: j.name.clone(),
+                        value: v,
+                    });
                 }
             }
         }
         for b in &self.bodies {
             if !b.mass_kg.is_finite() || b.mass_kg <= 0.0 {
-                return Err(SkeletonError::BadNumber { what: "mass", name: b.name.clone(), value: b.mass_kg });
+                return Err(SkeletonError::BadNumber {
+                    what: "mass",
+                    name: b.name.clone(),
+                    value: b.mass_kg,
+                });
             }
         }
         Ok(())
@@ -321,7 +352,12 @@ impl Skeleton {
     /// The end-effector joints, in joint order.
     #[must_use]
     pub fn end_effectors(&self) -> Vec<JointId> {
-        self.joints.iter().enumerate().filter(|(_, j)| j.is_end_effector).map(|(i, _)| JointId(i)).collect()
+        self.joints
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.is_end_effector)
+            .map(|(i, _)| JointId(i))
+            .collect()
     }
 
     /// DiffWeights divided by their sum (Σ = 1), as DeepMimic's reward uses them.

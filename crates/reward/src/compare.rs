@@ -81,9 +81,17 @@ pub struct Comparison {
 }
 
 /// Compares clip `a` (character) against `b` (reference) at `b`'s frame times.
-pub fn compare_clips(skeleton: &Skeleton, reward: &ImitationReward, a: &Clip, b: &Clip) -> Result<Comparison, MotionEncodingError> {
+pub fn compare_clips(
+    skeleton: &Skeleton,
+    reward: &ImitationReward,
+    a: &Clip,
+    b: &Clip,
+) -> Result<Comparison, MotionEncodingError> {
     let times = b.frame_times_s();
-    let min_dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+    let min_dt = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
     let mut history = reward.motion_history(min_dt);
     let mut sa = CharacterState::new(skeleton);
     let mut sb = CharacterState::new(skeleton);
@@ -125,7 +133,13 @@ pub fn compare_clips(skeleton: &Skeleton, reward: &ImitationReward, a: &Clip, b:
         lr: mean(|f| f.lr),
         lm: mean_opt(|f| f.lm),
     };
-    Ok(Comparison { a: a.name.clone(), b: b.name.clone(), window_s: reward.config().motion.window_s, mean, per_frame })
+    Ok(Comparison {
+        a: a.name.clone(),
+        b: b.name.clone(),
+        window_s: reward.config().motion.window_s,
+        mean,
+        per_frame,
+    })
 }
 
 impl Comparison {
@@ -136,9 +150,22 @@ impl Comparison {
         let m = &self.mean;
         let opt = |v: Option<f32>| v.map_or("   (inactive)".to_owned(), |x| format!("{x:>13.4}"));
         let mut s = String::new();
-        let _ = writeln!(s, "A (character): {}   B (reference): {}   frames: {}   window T: {} s", self.a, self.b, self.per_frame.len(), self.window_s);
+        let _ = writeln!(
+            s,
+            "A (character): {}   B (reference): {}   frames: {}   window T: {} s",
+            self.a,
+            self.b,
+            self.per_frame.len(),
+            self.window_s
+        );
         let _ = writeln!(s, "{:<14} {:>13}", "term", "mean");
-        for (name, v) in [("pose", m.pose), ("velocity", m.velocity), ("end_effector", m.end_effector), ("root", m.root), ("com", m.com)] {
+        for (name, v) in [
+            ("pose", m.pose),
+            ("velocity", m.velocity),
+            ("end_effector", m.end_effector),
+            ("root", m.root),
+            ("com", m.com),
+        ] {
             let _ = writeln!(s, "{name:<14} {v:>13.4}");
         }
         let _ = writeln!(s, "{:<14} {}", "motion", opt(m.motion));

@@ -186,11 +186,28 @@ impl RewardConfig {
     /// The configuration of a preset, motion term off.
     #[must_use]
     pub fn preset(preset: Preset) -> Self {
-        let root = RootErrorWeights { position: 1.0, rotation: 0.1, linear_velocity: 0.01, angular_velocity: 0.001 };
+        let root = RootErrorWeights {
+            position: 1.0,
+            rotation: 0.1,
+            linear_velocity: 0.01,
+            angular_velocity: 0.001,
+        };
         match preset {
             Preset::DeepMimic2018Code => RewardConfig {
-                weights: TermWeights { pose: 0.5, velocity: 0.05, end_effector: 0.15, root: 0.2, com: 0.1 },
-                scales: TermScales { pose: 2.0, velocity: 0.1, end_effector: 40.0, root: 5.0, com: 1.0 },
+                weights: TermWeights {
+                    pose: 0.5,
+                    velocity: 0.05,
+                    end_effector: 0.15,
+                    root: 0.2,
+                    com: 0.1,
+                },
+                scales: TermScales {
+                    pose: 2.0,
+                    velocity: 0.1,
+                    end_effector: 40.0,
+                    root: 5.0,
+                    com: 1.0,
+                },
                 joint_aggregation: JointAggregation::WeightedMean,
                 end_effector_aggregation: EndEffectorAggregation::Mean,
                 com_quantity: ComQuantity::Velocity,
@@ -198,8 +215,20 @@ impl RewardConfig {
                 motion: MotionEncodingConfig::default(),
             },
             Preset::Paper => RewardConfig {
-                weights: TermWeights { pose: 0.65, velocity: 0.1, end_effector: 0.15, root: 0.0, com: 0.1 },
-                scales: TermScales { pose: 2.0, velocity: 0.1, end_effector: 40.0, root: 5.0, com: 10.0 },
+                weights: TermWeights {
+                    pose: 0.65,
+                    velocity: 0.1,
+                    end_effector: 0.15,
+                    root: 0.0,
+                    com: 0.1,
+                },
+                scales: TermScales {
+                    pose: 2.0,
+                    velocity: 0.1,
+                    end_effector: 40.0,
+                    root: 5.0,
+                    com: 10.0,
+                },
                 joint_aggregation: JointAggregation::Sum,
                 end_effector_aggregation: EndEffectorAggregation::Sum,
                 com_quantity: ComQuantity::Position,

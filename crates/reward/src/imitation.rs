@@ -5,7 +5,9 @@ use serde::Serialize;
 
 use crate::config::{EndEffectorAggregation, JointAggregation, RewardConfig};
 use crate::motion_encoding::{MotionEncoding, MotionEncodingError, MotionError, MotionHistory};
-use crate::terms::{WeightedJoint, com_error, end_effector_error, pose_error, root_error, velocity_error};
+use crate::terms::{
+    WeightedJoint, com_error, end_effector_error, pose_error, root_error, velocity_error,
+};
 
 /// Every term of one evaluation. Rewards are in `[0, 1]`; errors are what they exponentiate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -92,11 +94,15 @@ impl ImitationReward {
         ];
         for (name, v) in numbers {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(RewardError::Config(format!("{name}: expected a finite non-negative number, found {v}")));
+                return Err(RewardError::Config(format!(
+                    "{name}: expected a finite non-negative number, found {v}"
+                )));
             }
         }
         if w.pose + w.velocity + w.end_effector + w.root + w.com <= 0.0 {
-            return Err(RewardError::Config("weights: at least one DeepMimic term needs a positive weight".into()));
+            return Err(RewardError::Config(
+                "weights: at least one DeepMimic term needs a positive weight".into(),
+            ));
         }
         let normalized = skeleton.normalized_diff_weights();
         let joints = skeleton
@@ -115,7 +121,12 @@ impl ImitationReward {
             .collect();
         let end_effectors = skeleton.end_effectors().into_iter().map(|j| j.0).collect();
         let motion = MotionEncoding::new(skeleton, &config.motion)?;
-        Ok(ImitationReward { config, joints, end_effectors, motion })
+        Ok(ImitationReward {
+            config,
+            joints,
+            end_effectors,
+            motion,
+        })
     }
 
     /// The configuration.
@@ -140,12 +151,19 @@ impl ImitationReward {
     /// [`MotionEncoding::error`]); it enters the total only when the config enables the term.
     /// Both states must have up-to-date [`CharacterState::world`]. Allocation-free.
     #[must_use]
-    pub fn evaluate(&self, sim: &CharacterState, reference: &CharacterState, motion: Option<MotionError>) -> RewardTerms {
+    pub fn evaluate(
+        &self,
+        sim: &CharacterState,
+        reference: &CharacterState,
+        motion: Option<MotionError>,
+    ) -> RewardTerms {
         let c = &self.config;
         let pose_err = pose_error(sim, reference, &self.joints);
         let vel_err = velocity_error(sim, reference, &self.joints);
         let mut ee_err = end_effector_error(&sim.world, &reference.world, &self.end_effectors);
-        if c.end_effector_aggregation == EndEffectorAggregation::Mean && !self.end_effectors.is_empty() {
+        if c.end_effector_aggregation == EndEffectorAggregation::Mean
+            && !self.end_effectors.is_empty()
+        {
             ee_err /= self.end_effectors.len() as f32;
         }
         let root_err = root_error(sim, reference, &c.root);
@@ -159,7 +177,11 @@ impl ImitationReward {
         let motion_reward = motion.map(|m| (-c.motion.scale * m.mean_squared).exp());
 
         let w = &c.weights;
-        let mut num = w.pose * pose + w.velocity * velocity + w.end_effector * end_effector + w.root * root + w.com * com;
+        let mut num = w.pose * pose
+            + w.velocity * velocity
+            + w.end_effector * end_effector
+            + w.root * root
+            + w.com * com;
         let mut den = w.pose + w.velocity + w.end_effector + w.root + w.com;
         if c.motion.enabled
             && let Some(rm) = motion_reward
@@ -175,7 +197,14 @@ impl ImitationReward {
             com,
             motion: motion_reward,
             total: num / den,
-            errors: TermErrors { pose: pose_err, velocity: vel_err, end_effector: ee_err, root: root_err, com: com_err, motion },
+            errors: TermErrors {
+                pose: pose_err,
+                velocity: vel_err,
+                end_effector: ee_err,
+                root: root_err,
+                com: com_err,
+                motion,
+            },
         }
     }
 
@@ -188,8 +217,11 @@ impl ImitationReward {
         sim: &CharacterState,
         reference: &CharacterState,
     ) -> Result<RewardTerms, MotionEncodingError> {
-        self.motion.record(history, t_s, &sim.world, &reference.world)?;
-        let m = self.motion.error(history, t_s, &sim.world, &reference.world);
+        self.motion
+            .record(history, t_s, &sim.world, &reference.world)?;
+        let m = self
+            .motion
+            .error(history, t_s, &sim.world, &reference.world);
         Ok(self.evaluate(sim, reference, m))
     }
 }

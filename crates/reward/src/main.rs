@@ -8,7 +8,10 @@ use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
 use reward::{ImitationReward, Operator, Preset, RewardConfig, compare_clips};
 
 #[derive(Parser)]
-#[command(name = "reward", about = "Imitation reward and motion metrics between clips")]
+#[command(
+    name = "reward",
+    about = "Imitation reward and motion metrics between clips"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -71,7 +74,15 @@ fn load(path: &Path, skeleton: &Skeleton) -> anyhow::Result<Clip> {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    let Command::Compare { a, b, window, operator, preset, no_motion, json } = cli.command;
+    let Command::Compare {
+        a,
+        b,
+        window,
+        operator,
+        preset,
+        no_motion,
+        json,
+    } = cli.command;
     let skeleton = humanoid3d();
     let mut config = RewardConfig::preset(match preset {
         PresetArg::Code => Preset::DeepMimic2018Code,

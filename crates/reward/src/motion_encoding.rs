@@ -10,7 +10,7 @@
 //! `L_M = Σ_k ‖ê_k − e_k‖` (m) is the metric; the reward uses the mean squared error,
 //! `r_m = exp(−k_m · (1/K) Σ_k ‖ê_k − e_k‖²)`, the same form as DeepMimic's end-effector term.
 
-use glam::Vec3;
+use glam::Vec3A;
 use kinematics::{JointId, Skeleton, WorldPose};
 
 use crate::config::{Keypoints, MotionEncodingConfig, Operator};
@@ -34,7 +34,9 @@ pub enum MotionEncodingError {
     #[error("motion window: expected a positive number of seconds, found {0}")]
     Window(f64),
     /// Records pushed closer together than the history was sized for.
-    #[error("keypoint history: record at {t_s} s follows {last_s} s, closer than the {min_dt_s} s it was sized for")]
+    #[error(
+        "keypoint history: record at {t_s} s follows {last_s} s, closer than the {min_dt_s} s it was sized for"
+    )]
     TooFrequent {
         /// New record time.
         t_s: f64,
@@ -46,17 +48,27 @@ pub enum MotionEncodingError {
 }
 
 /// Resolves a keypoint choice to joint ids.
-pub fn resolve_keypoints(skeleton: &Skeleton, keypoints: &Keypoints) -> Result<Vec<JointId>, MotionEncodingError> {
+pub fn resolve_keypoints(
+    skeleton: &Skeleton,
+    keypoints: &Keypoints,
+) -> Result<Vec<JointId>, MotionEncodingError> {
     let ids = match keypoints {
         Keypoints::AllJoints => (0..skeleton.num_joints()).map(JointId).collect(),
         Keypoints::EndEffectors => skeleton.end_effectors(),
         Keypoints::Named(names) => names
             .iter()
             .map(|n| {
-                skeleton.joint_id(n).ok_or_else(|| MotionEncodingError::UnknownJoint {
-                    name: n.clone(),
-                    known: skeleton.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", "),
-                })
+                skeleton
+                    .joint_id(n)
+                    .ok_or_else(|| MotionEncodingError::UnknownJoint {
+                        name: n.clone(),
+                        known: skeleton
+                            .joints
+                            .iter()
+                            .map(|j| j.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                    })
             })
             .collect::<Result<_, _>>()?,
     };
@@ -73,7 +85,7 @@ pub struct KeypointHistory {
     capacity: usize,
     min_dt_s: f64,
     times_s: Vec<f64>,
-    positions_world_m: Vec<Vec3>,
+    positions_world_m: Vec<Vec3A>,
     /// Index of the oldest record.
     start: usize,
     len: usize,
@@ -98,7 +110,7 @@ impl KeypointHistory {
             capacity,
             min_dt_s,
             times_s: vec![0.0; capacity],
-            positions_world_m: vec![Vec3::ZERO; capacity * num_keypoints],
+            positions_world_m: vec![Vec3A::ZERO; capacity * num_keypoints],
             start: 0,
             len: 0,
         }
@@ -123,12 +135,21 @@ impl KeypointHistory {
     }
 
     /// Records the keypoints of `world` at `t_s`. Allocation-free.
-    pub fn push(&mut self, t_s: f64, world: &WorldPose, keypoints: &[JointId]) -> Result<(), MotionEncodingError> {
+    pub fn push(
+        &mut self,
+        t_s: f64,
+        world: &WorldPose,
+        keypoints: &[JointId],
+    ) -> Result<(), MotionEncodingError> {
         debug_assert_eq!(keypoints.len(), self.num_keypoints);
         if self.len > 0 {
             let last_s = self.times_s[(self.start + self.len - 1) % self.capacity];
             if t_s - last_s < self.min_dt_s * (1.0 - 1e-6) {
-                return Err(MotionEncodingError::TooFrequent { t_s, last_s, min_dt_s: self.min_dt_s });
+                return Err(MotionEncodingError::TooFrequent {
+                    t_s,
+                    last_s,
+                    min_dt_s: self.min_dt_s,
+                });
             }
         }
         let slot = if self.len < self.capacity {
@@ -140,7 +161,8 @@ impl KeypointHistory {
             s
         };
         self.times_s[slot] = t_s;
-        let row = &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
+        let row =
+            &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
         for (dst, k) in row.iter_mut().zip(keypoints) {
             *dst = world.joint_pos_world_m[k.0];
         }
@@ -161,24 +183,38 @@ impl KeypointHistory {
         if t_s < oldest - EPS_S || t_s > newest + EPS_S {
             return None;
         }
-        // Walk back from the newest record: the lag is a handful of records.
-        let mut i = self.len - 1;
-        while i > 0 && self.times_s[at(i - 1)] > t_s - EPS_S {
-            i -= 1;
+        // Binary search over logical indices for the first record later than t_s (within EPS).
+        let (mut lo, mut hi) = (0, self.len - 1);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if self.times_s[at(mid)] > t_s - EPS_S {
+                hi = mid
+            } else {
+                lo = mid + 1
+            }
         }
-        // Now times[i-1] <= t_s (within EPS) < ... ; interpolate between i-1 and i (or hit i exactly).
+        let i = lo;
+        // Now times[i-1] <= t_s - EPS < times[i]; hit i exactly, or interpolate between i-1 and i.
         if i == 0 || (self.times_s[at(i)] - t_s).abs() <= EPS_S {
-            return Some(Bracket { i0: at(i), i1: at(i), u: 0.0 });
+            return Some(Bracket {
+                i0: at(i),
+                i1: at(i),
+                u: 0.0,
+            });
         }
         let (t0, t1) = (self.times_s[at(i - 1)], self.times_s[at(i)]);
         let u = ((t_s - t0) / (t1 - t0)).clamp(0.0, 1.0) as f32;
-        Some(Bracket { i0: at(i - 1), i1: at(i), u })
+        Some(Bracket {
+            i0: at(i - 1),
+            i1: at(i),
+            u,
+        })
     }
 
     /// Keypoint `k`'s world position at a bracket.
     #[inline]
     #[must_use]
-    pub fn position(&self, b: Bracket, k: usize) -> Vec3 {
+    pub fn position(&self, b: Bracket, k: usize) -> Vec3A {
         let p0 = self.positions_world_m[b.i0 * self.num_keypoints + k];
         if b.u == 0.0 {
             return p0;
@@ -224,11 +260,17 @@ impl MotionHistory {
 
 impl MotionEncoding {
     /// Resolves keypoints and checks the window.
-    pub fn new(skeleton: &Skeleton, config: &MotionEncodingConfig) -> Result<Self, MotionEncodingError> {
+    pub fn new(
+        skeleton: &Skeleton,
+        config: &MotionEncodingConfig,
+    ) -> Result<Self, MotionEncodingError> {
         if !(config.window_s.is_finite() && config.window_s > 0.0) {
             return Err(MotionEncodingError::Window(config.window_s));
         }
-        Ok(MotionEncoding { config: config.clone(), keypoints: resolve_keypoints(skeleton, &config.keypoints)? })
+        Ok(MotionEncoding {
+            config: config.clone(),
+            keypoints: resolve_keypoints(skeleton, &config.keypoints)?,
+        })
     }
 
     /// Histories for one episode whose records come at least `min_dt_s` apart (the control period).
@@ -242,7 +284,13 @@ impl MotionEncoding {
     }
 
     /// Records both characters at `t_s`.
-    pub fn record(&self, history: &mut MotionHistory, t_s: f64, sim: &WorldPose, reference: &WorldPose) -> Result<(), MotionEncodingError> {
+    pub fn record(
+        &self,
+        history: &mut MotionHistory,
+        t_s: f64,
+        sim: &WorldPose,
+        reference: &WorldPose,
+    ) -> Result<(), MotionEncodingError> {
         history.sim.push(t_s, sim, &self.keypoints)?;
         history.reference.push(t_s, reference, &self.keypoints)
     }
@@ -250,17 +298,25 @@ impl MotionEncoding {
     /// `e = op(p_t, p_{t−T})` in the heading frame of `world` (the character's state at `t`).
     #[inline]
     #[must_use]
-    pub fn encode(&self, world: &WorldPose, p_now_world: Vec3, p_then_world: Vec3) -> Vec3 {
+    pub fn encode(&self, world: &WorldPose, p_now_world: Vec3A, p_then_world: Vec3A) -> Vec3A {
         match self.config.operator {
-            Operator::Displacement => world.world_to_heading * (p_now_world - p_then_world),
-            Operator::Cross => world.to_heading_frame(p_now_world).cross(world.to_heading_frame(p_then_world)),
+            Operator::Displacement => world.rotate_to_heading(p_now_world - p_then_world),
+            Operator::Cross => world
+                .to_heading_frame(p_now_world)
+                .cross(world.to_heading_frame(p_then_world)),
         }
     }
 
     /// The motion error at `t_s` (both characters' current states given), or `None` while the
     /// histories do not yet reach back to `t_s − T`.
     #[must_use]
-    pub fn error(&self, history: &MotionHistory, t_s: f64, sim: &WorldPose, reference: &WorldPose) -> Option<MotionError> {
+    pub fn error(
+        &self,
+        history: &MotionHistory,
+        t_s: f64,
+        sim: &WorldPose,
+        reference: &WorldPose,
+    ) -> Option<MotionError> {
         let then = t_s - self.config.window_s;
         let bs = history.sim.bracket(then)?;
         let br = history.reference.bracket(then)?;
@@ -268,11 +324,18 @@ impl MotionEncoding {
         let mut l_m = 0.0;
         for (k, j) in self.keypoints.iter().enumerate() {
             let e_sim = self.encode(sim, sim.joint_pos_world_m[j.0], history.sim.position(bs, k));
-            let e_ref = self.encode(reference, reference.joint_pos_world_m[j.0], history.reference.position(br, k));
+            let e_ref = self.encode(
+                reference,
+                reference.joint_pos_world_m[j.0],
+                history.reference.position(br, k),
+            );
             let d2 = (e_sim - e_ref).length_squared();
             sum_sq += d2;
             l_m += d2.sqrt();
         }
-        Some(MotionError { mean_squared: sum_sq / self.keypoints.len() as f32, l_m })
+        Some(MotionError {
+            mean_squared: sum_sq / self.keypoints.len() as f32,
+            l_m,
+        })
     }
 }

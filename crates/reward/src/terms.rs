@@ -4,8 +4,8 @@
 //! rewards. All are invariant to rotating both characters about the vertical axis and to translating
 //! both (heights are measured from each character's own ground).
 
-use glam::Vec3;
-use kinematics::math::angle_between;
+use glam::{Vec3, Vec3A};
+use kinematics::math::angle_between_squared;
 use kinematics::{CharacterState, WorldPose};
 
 use crate::config::{ComQuantity, RootErrorWeights};
@@ -23,15 +23,22 @@ pub struct WeightedJoint {
 /// rotations (world for the root, local otherwise).
 #[inline]
 #[must_use]
-pub fn pose_error(sim: &CharacterState, reference: &CharacterState, joints: &[WeightedJoint]) -> f32 {
+pub fn pose_error(
+    sim: &CharacterState,
+    reference: &CharacterState,
+    joints: &[WeightedJoint],
+) -> f32 {
     let mut err = 0.0;
     for wj in joints {
-        let theta = if wj.joint == 0 {
-            angle_between(sim.pose.root_rot_world, reference.pose.root_rot_world)
+        let theta2 = if wj.joint == 0 {
+            angle_between_squared(sim.pose.root_rot_world, reference.pose.root_rot_world)
         } else {
-            angle_between(sim.pose.joint_rot_local[wj.joint], reference.pose.joint_rot_local[wj.joint])
+            angle_between_squared(
+                sim.pose.joint_rot_local[wj.joint],
+                reference.pose.joint_rot_local[wj.joint],
+            )
         };
-        err += wj.weight * theta * theta;
+        err += wj.weight * theta2;
     }
     err
 }
@@ -39,13 +46,19 @@ pub fn pose_error(sim: &CharacterState, reference: &CharacterState, joints: &[We
 /// Velocity error (rad²/s²): `Σ wⱼ ‖ω̂ⱼ − ωⱼ‖²`, world frame for the root, local otherwise.
 #[inline]
 #[must_use]
-pub fn velocity_error(sim: &CharacterState, reference: &CharacterState, joints: &[WeightedJoint]) -> f32 {
+pub fn velocity_error(
+    sim: &CharacterState,
+    reference: &CharacterState,
+    joints: &[WeightedJoint],
+) -> f32 {
     let mut err = 0.0;
     for wj in joints {
         let d = if wj.joint == 0 {
-            sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s
+            sim.velocity.root_angvel_world_rad_per_s
+                - reference.velocity.root_angvel_world_rad_per_s
         } else {
-            sim.velocity.joint_angvel_local_rad_per_s[wj.joint] - reference.velocity.joint_angvel_local_rad_per_s[wj.joint]
+            sim.velocity.joint_angvel_local_rad_per_s[wj.joint]
+                - reference.velocity.joint_angvel_local_rad_per_s[wj.joint]
         };
         err += wj.weight * d.length_squared();
     }
@@ -56,8 +69,8 @@ pub fn velocity_error(sim: &CharacterState, reference: &CharacterState, joints: 
 /// character's heading frame, and height above its ground (m).
 #[inline]
 #[must_use]
-pub fn heading_frame_point(world: &WorldPose, p_world: Vec3) -> Vec3 {
-    let mut p = world.world_to_heading * (p_world - world.joint_pos_world_m[0]);
+pub fn heading_frame_point(world: &WorldPose, p_world: Vec3A) -> Vec3A {
+    let mut p = world.to_heading_frame(p_world);
     p.y = p_world.y - world.ground_height_m;
     p
 }
@@ -70,8 +83,9 @@ pub fn end_effector_error(sim: &WorldPose, reference: &WorldPose, joints: &[usiz
     joints
         .iter()
         .map(|&j| {
-            (heading_frame_point(sim, sim.joint_pos_world_m[j]) - heading_frame_point(reference, reference.joint_pos_world_m[j]))
-                .length_squared()
+            (heading_frame_point(sim, sim.joint_pos_world_m[j])
+                - heading_frame_point(reference, reference.joint_pos_world_m[j]))
+            .length_squared()
         })
         .sum()
 }
@@ -81,12 +95,14 @@ pub fn end_effector_error(sim: &WorldPose, reference: &WorldPose, joints: &[usiz
 #[must_use]
 pub fn root_error(sim: &CharacterState, reference: &CharacterState, w: &RootErrorWeights) -> f32 {
     let ground = |s: &CharacterState| Vec3::new(0.0, s.world.ground_height_m, 0.0);
-    let dp = (sim.pose.root_pos_world_m - ground(sim)) - (reference.pose.root_pos_world_m - ground(reference));
-    let theta = angle_between(sim.pose.root_rot_world, reference.pose.root_rot_world);
+    let dp = (sim.pose.root_pos_world_m - ground(sim))
+        - (reference.pose.root_pos_world_m - ground(reference));
+    let theta2 = angle_between_squared(sim.pose.root_rot_world, reference.pose.root_rot_world);
     let dv = sim.velocity.root_linvel_world_m_per_s - reference.velocity.root_linvel_world_m_per_s;
-    let dw = sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s;
+    let dw =
+        sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s;
     w.position * dp.length_squared()
-        + w.rotation * theta * theta
+        + w.rotation * theta2
         + w.linear_velocity * dv.length_squared()
         + w.angular_velocity * dw.length_squared()
 }
@@ -96,9 +112,11 @@ pub fn root_error(sim: &CharacterState, reference: &CharacterState, w: &RootErro
 #[must_use]
 pub fn com_error(sim: &WorldPose, reference: &WorldPose, quantity: ComQuantity) -> f32 {
     match quantity {
-        ComQuantity::Velocity => (sim.com_linvel_world_m_per_s - reference.com_linvel_world_m_per_s).length_squared(),
+        ComQuantity::Velocity => {
+            (sim.com_linvel_world_m_per_s - reference.com_linvel_world_m_per_s).length_squared()
+        }
         ComQuantity::Position => {
-            let g = |w: &WorldPose| Vec3::new(0.0, w.ground_height_m, 0.0);
+            let g = |w: &WorldPose| Vec3A::new(0.0, w.ground_height_m, 0.0);
             ((sim.com_world_m - g(sim)) - (reference.com_world_m - g(reference))).length_squared()
         }
     }
