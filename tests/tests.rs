@@ -6,7 +6,10 @@
 //! - `fk`: forward-kinematics velocities against finite differences.
 //! - `reward`: every imitation term against hand-predicted values and invariances.
 //! - `motion`: the motion-encoding term, the pendulum case, history behaviour, batching.
+//! - `alloc`: the hot paths allocate nothing per step (counting allocator).
 mod util;
+
+mod alloc;
 
 mod character;
 mod clips;

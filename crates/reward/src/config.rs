@@ -128,11 +128,12 @@ pub enum Operator {
 pub struct MotionEncodingConfig {
     /// Whether the term enters the total.
     pub enabled: bool,
-    /// Window `T` (s). Default 0.5 s (see `docs/motion-encoding.md` for the measurement).
+    /// Window `T` (s). Default 0.3 s (`docs/motion-encoding.md` gives the measurement).
     pub window_s: f64,
-    /// Scale `k_m` (1/m² for displacement). Default 10.
+    /// Scale `k_m` (1/m² for displacement; the cross operator's errors are in m⁴ and smaller, so it
+    /// wants a larger scale, about 200). Default 10.
     pub scale: f32,
-    /// Weight `w_m` next to the DeepMimic weights (which sum to 1). Default 0.2.
+    /// Weight `w_m` next to the DeepMimic weights (which sum to 1). Default 0.2, the root term's weight.
     pub weight: f32,
     /// Keypoints followed. Default all joints.
     pub keypoints: Keypoints,
@@ -141,7 +142,7 @@ pub struct MotionEncodingConfig {
 }
 
 /// Default window `T` (s).
-pub const DEFAULT_MOTION_WINDOW_S: f64 = 0.5;
+pub const DEFAULT_MOTION_WINDOW_S: f64 = 0.3;
 /// Default scale `k_m`.
 pub const DEFAULT_MOTION_SCALE: f32 = 10.0;
 /// Default weight `w_m`.

@@ -1,0 +1,78 @@
+//! Invariant: the hot paths allocate nothing per step: clip sampling, FK, the reward with its motion
+//! history, and the batched evaluation. A counting global allocator (per thread, so parallel tests do
+//! not disturb each other) checks it.
+#![allow(unsafe_code)] // a GlobalAlloc impl is unsafe by definition; it only forwards to System.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use kinematics::CharacterState;
+use reward::{ImitationReward, RewardBatch, RewardConfig};
+
+use crate::util::load;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+// SAFETY: every call forwards to the system allocator unchanged; the counter is a plain thread-local
+// `Cell` with const initialisation, which never allocates.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> u64 {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn reward_step_fk_and_sampling_allocate_nothing() {
+    // The counter itself works.
+    assert_eq!(allocations_during(|| drop(std::hint::black_box(vec![1_u8; 8]))), 1);
+    let (s, walk) = load("walk");
+    let (_, spinkick) = load("spinkick");
+    let reward = ImitationReward::new(&s, RewardConfig::default().with_motion(true)).unwrap();
+    let mut history = reward.motion_history(1.0 / 30.0);
+    let (mut sim, mut reference) = (CharacterState::new(&s), CharacterState::new(&s));
+    let mut total = 0.0;
+    let n = allocations_during(|| {
+        for i in 0..100 {
+            let t = f64::from(i) / 30.0;
+            sim.set_from_clip(&walk, t, &s);
+            reference.set_from_clip(&spinkick, t, &s);
+            total += reward.step(&mut history, t, &sim, &reference).unwrap().total;
+        }
+    });
+    assert_eq!(n, 0, "allocations in 100 reward steps");
+    assert!(total > 0.0);
+
+    let mut batch = RewardBatch::new(&s, &reward, 16, 1.0 / 30.0);
+    let mut times = vec![0.0; 16];
+    let n = allocations_during(|| {
+        for _ in 0..20 {
+            times.iter_mut().for_each(|t| *t += 1.0 / 30.0);
+            batch.evaluate(&reward, &times).unwrap();
+        }
+    });
+    assert_eq!(n, 0, "allocations in 20 batched evaluations");
+}
