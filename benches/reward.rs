@@ -68,26 +68,29 @@ fn bench_reward(c: &mut Criterion) {
     }
     g.finish();
 
-    let n = 4096;
-    let mut batch = RewardBatch::new(&s, &reward, n, 1.0 / 30.0);
-    for i in 0..n {
-        let (a, b) = &pairs[i % 64];
-        batch.sims[i] = a.clone();
-        batch.refs[i] = b.clone();
-    }
-    let mut times = vec![0.0_f64; n];
-    let mut g = c.benchmark_group("reward_batch");
-    g.throughput(Throughput::Elements(n as u64));
-    g.bench_function("full_4096", |bench| {
-        bench.iter(|| {
-            for t in &mut times {
-                *t += 1.0 / 30.0;
-            }
-            batch.evaluate(&reward, &times).unwrap();
-            black_box(batch.terms[n - 1].total)
+    // 64 characters stay in cache (like a trainer's envs, each evaluated right after its physics
+    // step); 4096 do not (about 50 MB of states and histories per call), so that row is memory-bound.
+    for n in [64_usize, 4096] {
+        let mut batch = RewardBatch::new(&s, &reward, n, 1.0 / 30.0);
+        for i in 0..n {
+            let (a, b) = &pairs[i % 64];
+            batch.sims[i] = a.clone();
+            batch.refs[i] = b.clone();
+        }
+        let mut times = vec![0.0_f64; n];
+        let mut g = c.benchmark_group("reward_batch");
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(format!("full_{n}"), |bench| {
+            bench.iter(|| {
+                for t in &mut times {
+                    *t += 1.0 / 30.0;
+                }
+                batch.evaluate(&reward, &times).unwrap();
+                black_box(batch.terms[n - 1].total)
+            });
         });
-    });
-    g.finish();
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench_reward);
