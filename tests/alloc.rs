@@ -48,7 +48,10 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
 #[test]
 fn reward_step_fk_and_sampling_allocate_nothing() {
     // The counter itself works.
-    assert_eq!(allocations_during(|| drop(std::hint::black_box(vec![1_u8; 8]))), 1);
+    assert_eq!(
+        allocations_during(|| drop(std::hint::black_box(vec![1_u8; 8]))),
+        1
+    );
     let (s, walk) = load("walk");
     let (_, spinkick) = load("spinkick");
     let reward = ImitationReward::new(&s, RewardConfig::default().with_motion(true)).unwrap();
@@ -60,7 +63,10 @@ fn reward_step_fk_and_sampling_allocate_nothing() {
             let t = f64::from(i) / 30.0;
             sim.set_from_clip(&walk, t, &s);
             reference.set_from_clip(&spinkick, t, &s);
-            total += reward.step(&mut history, t, &sim, &reference).unwrap().total;
+            total += reward
+                .step(&mut history, t, &sim, &reference)
+                .unwrap()
+                .total;
         }
     });
     assert_eq!(n, 0, "allocations in 100 reward steps");

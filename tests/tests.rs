@@ -6,6 +6,8 @@
 //! - `fk`: forward-kinematics velocities against finite differences.
 //! - `reward`: every imitation term against hand-predicted values and invariances.
 //! - `motion`: the motion-encoding term, the pendulum case, history behaviour, batching.
+//! - `env`: resets, replay, bad actions, typed endings, determinism across thread counts.
+//! - `pd_servo`: the simulated humanoid holds, tracks, stays jointed, and falls without exploding.
 //! - `alloc`: the hot paths allocate nothing per step (counting allocator).
 mod util;
 
@@ -13,6 +15,8 @@ mod alloc;
 
 mod character;
 mod clips;
+mod env;
 mod fk;
 mod motion;
+mod pd_servo;
 mod reward;

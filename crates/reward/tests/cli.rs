@@ -4,7 +4,9 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn motion(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../motions").join(format!("humanoid3d_{name}.txt"))
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../motions")
+        .join(format!("humanoid3d_{name}.txt"))
 }
 
 #[test]
@@ -16,10 +18,29 @@ fn compare_json_has_mean_terms_losses_and_per_frame() {
         .args(["--window", "0.3", "--json"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["pose", "velocity", "end_effector", "root", "com", "motion", "total", "lp", "lr", "lm"] {
-        assert!(v["mean"][key].is_number(), "mean.{key} missing: {}", v["mean"]);
+    for key in [
+        "pose",
+        "velocity",
+        "end_effector",
+        "root",
+        "com",
+        "motion",
+        "total",
+        "lp",
+        "lr",
+        "lm",
+    ] {
+        assert!(
+            v["mean"][key].is_number(),
+            "mean.{key} missing: {}",
+            v["mean"]
+        );
     }
     let frames = v["per_frame"].as_array().unwrap();
     assert_eq!(frames.len(), 39);
@@ -31,10 +52,18 @@ fn compare_json_has_mean_terms_losses_and_per_frame() {
 
 #[test]
 fn compare_table_is_readable() {
-    let out = Command::new(env!("CARGO_BIN_EXE_reward")).arg("compare").arg(motion("walk")).arg(motion("walk")).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_reward"))
+        .arg("compare")
+        .arg(motion("walk"))
+        .arg(motion("walk"))
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("total") && text.contains("1.0000") && text.contains("L_M"), "{text}");
+    assert!(
+        text.contains("total") && text.contains("1.0000") && text.contains("L_M"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -47,8 +76,17 @@ fn malformed_clip_exits_nonzero_naming_file_frame_column() {
     let mut v: serde_json::Value = serde_json::from_str(&walk).unwrap();
     v["Frames"][2][2] = serde_json::Value::String("oops".into());
     std::fs::write(&bad, v.to_string()).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_reward")).arg("compare").arg(&bad).arg(motion("walk")).arg("--json").output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_reward"))
+        .arg("compare")
+        .arg(&bad)
+        .arg(motion("walk"))
+        .arg("--json")
+        .output()
+        .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("bad.txt") && err.contains("frame 2, column 2 (root position y)"), "{err}");
+    assert!(
+        err.contains("bad.txt") && err.contains("frame 2, column 2 (root position y)"),
+        "{err}"
+    );
 }

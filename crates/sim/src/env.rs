@@ -1,0 +1,435 @@
+//! [`ImitationEnv`]: one character imitating one clip, stepped at the control rate.
+//!
+//! - **Reset** (reference-state initialisation): pick the start time (uniform over the clip, or 0),
+//!   copy the reference pose and *all* velocities into the simulation, move the root to x = z = 0,
+//!   lift everything out of the ground by the penetration + 1 mm, and anchor the reference to the same
+//!   offset.
+//! - **Step**: decode the 36-D action into PD targets, run `sim_hz / control_hz` physics steps
+//!   (checking the fall contacts after each), advance the reference, read the state back, compute the
+//!   reward and the 197-D observation.
+//! - **Re-anchoring**: when a wrapping clip starts a new cycle, the reference root's x and z are set to
+//!   the simulated root's (DeepMimic's `sync_char_root_pos`; the heading is not synced). The PyBullet
+//!   port lacks this and its root and end-effector terms collapse as the character drifts.
+//! - **Endings** ([`StepOutcome`]): a fall (a fall-contact body touches the ground: reward 0), the clip
+//!   ending (`Loop: none`), the time limit (the only one a learner should bootstrap), and divergence
+//!   (non-finite state or body speeds above the bound: reward 0, counted, never a panic).
+
+use std::sync::Arc;
+
+use glam::{Quat, Vec3};
+use kinematics::{CharacterState, Clip, LoopMode, Skeleton};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rapier3d::prelude::PhysicsWorld;
+use reward::{ImitationReward, MotionHistory, RewardError, RewardTerms};
+
+use crate::action::{ActionError, ActionSpace};
+use crate::config::EnvConfig;
+use crate::humanoid::Humanoid;
+use crate::observation::{observation_len, write_observation};
+use crate::pd_servo::set_targets;
+
+/// How a control step ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum StepOutcome {
+    /// The episode goes on.
+    Running,
+    /// A fall-contact body touched the ground (terminal, value 0).
+    Fell,
+    /// A one-shot clip ended (terminal, value 0, as in DeepMimic).
+    ClipEnded,
+    /// The time limit was reached (not terminal for the task: bootstrap from the critic).
+    TimeLimit,
+    /// The simulation blew up (non-finite or too fast); terminal, value 0.
+    Diverged,
+}
+
+impl StepOutcome {
+    /// Whether the episode is over.
+    #[must_use]
+    pub fn is_done(self) -> bool {
+        self != StepOutcome::Running
+    }
+}
+
+/// What one control step produced.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepResult {
+    /// The reward (0 after a fall or divergence).
+    pub reward: f32,
+    /// How the step ended.
+    pub outcome: StepOutcome,
+    /// Every reward term of this step.
+    pub terms: RewardTerms,
+}
+
+/// Why an environment cannot be built.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EnvError {
+    /// The reward config does not fit the skeleton.
+    #[error(transparent)]
+    Reward(#[from] RewardError),
+    /// `sim_hz` is not a positive multiple of `control_hz`.
+    #[error("sim_hz ({sim_hz}) must be a positive multiple of control_hz ({control_hz})")]
+    Rates {
+        /// Physics rate.
+        sim_hz: f64,
+        /// Control rate.
+        control_hz: f64,
+    },
+}
+
+/// Counts of episode endings since construction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct EpisodeCounts {
+    /// Falls.
+    pub fell: u64,
+    /// One-shot clip endings.
+    pub clip_ended: u64,
+    /// Time limits.
+    pub time_limit: u64,
+    /// Divergences.
+    pub diverged: u64,
+}
+
+/// One character imitating one clip.
+pub struct ImitationEnv {
+    skeleton: Arc<Skeleton>,
+    clip: Arc<Clip>,
+    config: EnvConfig,
+    reward: Arc<ImitationReward>,
+    actions: ActionSpace,
+    world: PhysicsWorld,
+    humanoid: Humanoid,
+    fall_body: Vec<bool>,
+    sim: CharacterState,
+    reference: CharacterState,
+    history: MotionHistory,
+    targets: Vec<Quat>,
+    contacts: Vec<usize>,
+    rng: ChaCha8Rng,
+    /// Reference clip time (s).
+    t_ref_s: f64,
+    /// Time since reset (s).
+    t_episode_s: f64,
+    time_limit_s: f64,
+    /// Added to the clip's root position to give the reference's (re-anchoring).
+    ref_offset_m: Vec3,
+    cycle: i64,
+    counts: EpisodeCounts,
+}
+
+impl ImitationEnv {
+    /// An environment for `clip` with its own RNG stream (`seed`, `stream`): environments built with
+    /// the same pair behave identically.
+    pub fn new(
+        skeleton: Arc<Skeleton>,
+        clip: Arc<Clip>,
+        config: EnvConfig,
+        seed: u64,
+        stream: u64,
+    ) -> Result<Self, EnvError> {
+        let reward = Arc::new(ImitationReward::new(&skeleton, config.reward.clone())?);
+        Self::with_reward(skeleton, clip, config, reward, seed, stream)
+    }
+
+    /// As [`ImitationEnv::new`], sharing an already built reward.
+    pub fn with_reward(
+        skeleton: Arc<Skeleton>,
+        clip: Arc<Clip>,
+        config: EnvConfig,
+        reward: Arc<ImitationReward>,
+        seed: u64,
+        stream: u64,
+    ) -> Result<Self, EnvError> {
+        let s = &config.sim;
+        let ratio = s.sim_hz / s.control_hz;
+        if !(s.sim_hz > 0.0
+            && s.control_hz > 0.0
+            && (ratio - ratio.round()).abs() < 1e-9
+            && ratio >= 1.0)
+        {
+            return Err(EnvError::Rates {
+                sim_hz: s.sim_hz,
+                control_hz: s.control_hz,
+            });
+        }
+        let mut world = PhysicsWorld::new();
+        let humanoid = Humanoid::build(&mut world, &skeleton, &config.sim);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream);
+        let n = skeleton.num_joints();
+        let history = reward.motion_history(1.0 / s.control_hz);
+        Ok(ImitationEnv {
+            fall_body: skeleton.bodies.iter().map(|b| b.fall_contact).collect(),
+            sim: CharacterState::new(&skeleton),
+            reference: CharacterState::new(&skeleton),
+            actions: ActionSpace::new(&skeleton),
+            targets: vec![Quat::IDENTITY; n],
+            contacts: Vec::with_capacity(4 * n),
+            time_limit_s: config.time_limit_s,
+            skeleton,
+            clip,
+            config,
+            reward,
+            world,
+            humanoid,
+            history,
+            rng,
+            t_ref_s: 0.0,
+            t_episode_s: 0.0,
+            ref_offset_m: Vec3::ZERO,
+            cycle: 0,
+            counts: EpisodeCounts::default(),
+        })
+    }
+
+    /// Observation length (197 for humanoid3d).
+    #[must_use]
+    pub fn observation_len(&self) -> usize {
+        observation_len(self.skeleton.num_joints())
+    }
+
+    /// Action length (36 for humanoid3d).
+    #[must_use]
+    pub fn action_len(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// The action layout.
+    #[must_use]
+    pub fn action_space(&self) -> &ActionSpace {
+        &self.actions
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The clip being imitated.
+    #[must_use]
+    pub fn clip(&self) -> &Clip {
+        &self.clip
+    }
+
+    /// The simulated character's state after the last reset or step.
+    #[must_use]
+    pub fn sim_state(&self) -> &CharacterState {
+        &self.sim
+    }
+
+    /// The reference's state at the same time.
+    #[must_use]
+    pub fn reference_state(&self) -> &CharacterState {
+        &self.reference
+    }
+
+    /// Reference clip time (s).
+    #[must_use]
+    pub fn reference_time_s(&self) -> f64 {
+        self.t_ref_s
+    }
+
+    /// Time since the last reset (s).
+    #[must_use]
+    pub fn episode_time_s(&self) -> f64 {
+        self.t_episode_s
+    }
+
+    /// Episode endings so far.
+    #[must_use]
+    pub fn counts(&self) -> EpisodeCounts {
+        self.counts
+    }
+
+    /// The character's handles in [`ImitationEnv::world`].
+    #[must_use]
+    pub fn humanoid(&self) -> &Humanoid {
+        &self.humanoid
+    }
+
+    /// The physics world (read-only, for viewers and tests).
+    #[must_use]
+    pub fn world(&self) -> &PhysicsWorld {
+        &self.world
+    }
+
+    /// The physics world and character handles, mutably (for tests and tools that hold or push
+    /// bodies). The next step reads whatever state is left.
+    pub fn world_mut(&mut self) -> (&mut PhysicsWorld, &Humanoid) {
+        (&mut self.world, &self.humanoid)
+    }
+
+    /// Sets the time limit of the current and later episodes (s): a curriculum hook.
+    pub fn set_time_limit_s(&mut self, limit_s: f64) {
+        self.time_limit_s = limit_s;
+    }
+
+    /// Starts an episode at a random phase (or phase 0 if `random_start` is off) and writes the first
+    /// observation.
+    pub fn reset(&mut self, obs: &mut [f32]) {
+        let t0 = if self.config.random_start {
+            self.rng.random::<f64>() * self.clip.duration_s()
+        } else {
+            0.0
+        };
+        self.reset_at(t0, obs);
+    }
+
+    /// Starts an episode at reference time `t0_s` and writes the first observation.
+    pub fn reset_at(&mut self, t0_s: f64, obs: &mut [f32]) {
+        let skeleton = &*self.skeleton;
+        self.t_ref_s = t0_s;
+        self.t_episode_s = 0.0;
+        self.cycle = self.clip.locate(t0_s).cycle;
+        // Reference at t0, root moved to x = z = 0, then lifted out of the ground.
+        self.reference.set_from_clip(&self.clip, t0_s, skeleton);
+        let root = self.reference.pose.root_pos_world_m;
+        self.ref_offset_m = Vec3::new(-root.x, 0.0, -root.z);
+        self.reference.pose.root_pos_world_m += self.ref_offset_m;
+        self.reference.update_world();
+        let lowest = self.reference.world.lowest_point_m(skeleton);
+        if lowest < 0.0 {
+            self.ref_offset_m.y = -lowest + self.config.reset_clearance_m;
+            self.reference.pose.root_pos_world_m.y += self.ref_offset_m.y;
+            self.reference.update_world();
+        }
+        // The reference's ground moves with it (DeepMimic snaps the reference origin to the lifted root).
+        self.reference.world.ground_height_m = self.ref_offset_m.y;
+        // The simulation starts exactly there, with every velocity copied.
+        self.humanoid
+            .set_state(&mut self.world, &self.reference.world);
+        self.sim.pose.copy_from(&self.reference.pose);
+        self.sim.velocity.copy_from(&self.reference.velocity);
+        self.sim.update_world();
+        self.targets
+            .copy_from_slice(&self.reference.pose.joint_rot_local);
+        set_targets(&mut self.world, &self.humanoid, skeleton, &self.targets);
+        self.history.clear();
+        let _ = self.reward.motion().record(
+            &mut self.history,
+            0.0,
+            &self.sim.world,
+            &self.reference.world,
+        );
+        write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
+    }
+
+    /// One control step with a normalised action (see [`crate::action`]); writes the next observation.
+    /// A non-finite action is rejected before anything moves.
+    pub fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<StepResult, ActionError> {
+        self.actions.decode(action, &mut self.targets)?;
+        Ok(self.step_targets(obs))
+    }
+
+    /// One control step driving the PD servos straight to `targets` (local joint rotations; revolute
+    /// entries about z), bypassing the action encoding. Used for open-loop replay.
+    pub fn step_with_targets(&mut self, targets: &[Quat], obs: &mut [f32]) -> StepResult {
+        self.targets.copy_from_slice(targets);
+        self.step_targets(obs)
+    }
+
+    fn step_targets(&mut self, obs: &mut [f32]) -> StepResult {
+        let skeleton = &*self.skeleton;
+        set_targets(&mut self.world, &self.humanoid, skeleton, &self.targets);
+        let steps = self.config.sim.steps_per_control();
+        let mut fell = false;
+        for _ in 0..steps {
+            self.world.step();
+            if self.config.early_termination && self.touches_ground() {
+                fell = true;
+                break;
+            }
+        }
+        let dt_control = 1.0 / self.config.sim.control_hz;
+        self.t_ref_s += dt_control;
+        self.t_episode_s += dt_control;
+
+        let diverged = self.humanoid.max_body_speed(&self.world) > self.config.max_body_speed;
+        if diverged {
+            // Keep the last finite state for observers; report and end.
+            self.counts.diverged += 1;
+            write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
+            return StepResult {
+                reward: 0.0,
+                outcome: StepOutcome::Diverged,
+                terms: RewardTerms::default(),
+            };
+        }
+        self.humanoid
+            .read(&self.world, &mut self.sim.pose, &mut self.sim.velocity);
+        self.sim.update_world();
+        self.update_reference();
+        write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
+
+        let terms = self
+            .reward
+            .step(
+                &mut self.history,
+                self.t_episode_s,
+                &self.sim,
+                &self.reference,
+            )
+            .unwrap_or_else(|_| self.reward.evaluate(&self.sim, &self.reference, None));
+        let outcome = if fell {
+            StepOutcome::Fell
+        } else if self.clip.loop_mode() == LoopMode::None
+            && self.t_ref_s > self.clip.duration_s() + 1e-9
+        {
+            StepOutcome::ClipEnded
+        } else if self.t_episode_s >= self.time_limit_s - 1e-9 {
+            StepOutcome::TimeLimit
+        } else {
+            StepOutcome::Running
+        };
+        match outcome {
+            StepOutcome::Fell => self.counts.fell += 1,
+            StepOutcome::ClipEnded => self.counts.clip_ended += 1,
+            StepOutcome::TimeLimit => self.counts.time_limit += 1,
+            _ => {}
+        }
+        let reward = if outcome == StepOutcome::Fell {
+            0.0
+        } else {
+            terms.total
+        };
+        StepResult {
+            reward,
+            outcome,
+            terms,
+        }
+    }
+
+    /// Samples the reference at the current time, re-anchoring its root x/z to the simulation's at
+    /// each new cycle of a wrapping clip.
+    fn update_reference(&mut self) {
+        let skeleton = &*self.skeleton;
+        self.reference
+            .set_from_clip(&self.clip, self.t_ref_s, skeleton);
+        let cycle = self.clip.locate(self.t_ref_s).cycle;
+        if self.clip.loop_mode() == LoopMode::Wrap && cycle != self.cycle {
+            self.cycle = cycle;
+            let sim_root = self.sim.pose.root_pos_world_m;
+            let clip_root = self.reference.pose.root_pos_world_m;
+            self.ref_offset_m.x = sim_root.x - clip_root.x;
+            self.ref_offset_m.z = sim_root.z - clip_root.z;
+        }
+        self.reference.pose.root_pos_world_m += self.ref_offset_m;
+        self.reference.world.ground_height_m = self.ref_offset_m.y;
+        self.reference.update_world();
+    }
+
+    fn touches_ground(&mut self) -> bool {
+        self.humanoid.ground_contacts(
+            &self.world,
+            self.config.fall_contact_distance_m,
+            &mut self.contacts,
+        );
+        self.contacts
+            .iter()
+            .any(|&b| self.fall_body.get(b).copied().unwrap_or(false))
+    }
+}
