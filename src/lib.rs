@@ -3,5 +3,7 @@
 //!
 //! - [`kinematics`]: skeletons, clips, forward kinematics.
 //! - [`reward`]: the imitation reward, the motion-encoding term, clip metrics.
+//! - [`sim`]: the humanoid in Rapier, PD servos, the imitation environment.
 pub use kinematics;
 pub use reward;
+pub use sim;

@@ -80,7 +80,7 @@ fn open_loop_replay_keeps_the_reference_for_a_while_then_falls() {
     eprintln!("open-loop replay before falling: walk {walk:.2} s, spinkick {spinkick:.2} s");
     // Without feedback the character cannot balance for long, but the servos must follow the first
     // part of the motion rather than collapse at once.
-    assert!(walk >= 0.3 && walk < 20.0, "walk {walk}");
+    assert!((0.3..20.0).contains(&walk), "walk {walk}");
     assert!(spinkick >= 0.3, "spinkick {spinkick}");
 }
 

@@ -34,7 +34,7 @@ fn check_reports_a_shipped_clip() {
         .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["frames"], 121);
-    assert!(v["irregular_frames"].as_array().unwrap().len() >= 1);
+    assert!(!v["irregular_frames"].as_array().unwrap().is_empty());
 }
 
 #[test]
