@@ -64,6 +64,66 @@ fn main() {
             }
         }
     }
+    // Per-joint worst separation under random full-range actions (free character).
+    let mut env = ImitationEnv::new(
+        Arc::new(s.clone()),
+        Arc::new(clip.clone()),
+        EnvConfig {
+            early_termination: false,
+            random_start: false,
+            sim: SimConfig {
+                sim_hz: hz,
+                substeps,
+                ..SimConfig::default()
+            },
+            ..EnvConfig::default()
+        },
+        3,
+        0,
+    )
+    .unwrap();
+    env.reset_at(0.3, &mut obs);
+    let space = env.action_space().clone();
+    let mut action = vec![0.0_f32; space.len()];
+    let mut state = 12345_u64;
+    let mut sep = vec![0.0_f32; s.num_joints()];
+    let scale: f32 = std::env::var("AMP").map_or(1.0, |v| v.parse().unwrap());
+    for _ in 0..90 {
+        for (a, d) in action.iter_mut().zip(&space.dims) {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let mid = 0.5 * (d.low + d.high);
+            *a = mid
+                + scale * (((state >> 40) as f32 / (1u64 << 24) as f32) - 0.5) * (d.high - d.low);
+        }
+        env.step(&action, &mut obs).unwrap();
+        let (world, bodies) = (env.world(), &env.humanoid().bodies);
+        for (j, joint) in s
+            .joints
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
+        {
+            let (bp, bc) = (
+                &world.bodies[bodies[joint.parent.unwrap().0]],
+                &world.bodies[bodies[j]],
+            );
+            sep[j] = sep[j].max(
+                (bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length(),
+            );
+        }
+    }
+    for (j, joint) in s
+        .joints
+        .iter()
+        .enumerate()
+        .skip(1)
+        .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
+    {
+        println!("separation {:<16} {:7.2} mm", joint.name, sep[j] * 1000.0);
+    }
     for (j, joint) in s.joints.iter().enumerate() {
         if joint.kind.is_actuated() {
             let extra = if joint.kind == JointKind::Revolute {

@@ -126,7 +126,13 @@ fn main() {
             }
             env.step(&action, &mut obs).unwrap();
             let (world, bodies) = (env.world(), &env.humanoid().bodies);
-            for (j, joint) in s.joints.iter().enumerate().skip(1) {
+            for (j, joint) in s
+                .joints
+                .iter()
+                .enumerate()
+                .skip(1)
+                .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
+            {
                 let (bp, bc) = (
                     &world.bodies[bodies[joint.parent.unwrap().0]],
                     &world.bodies[bodies[j]],

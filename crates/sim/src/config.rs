@@ -18,6 +18,9 @@ pub struct SimConfig {
     /// (`IntegrationParameters::num_internal_pgs_iterations`); cheaper than substeps, they tighten
     /// joints. Default 8.
     pub pgs_iterations: usize,
+    /// Position-correction (stabilisation) iterations inside each substep
+    /// (`IntegrationParameters::num_internal_stabilization_iterations`). Default 1.
+    pub stabilization_iterations: usize,
     /// Warm-start joint impulses from the previous step (`IntegrationParameters::warmstart_joints`).
     /// Default on.
     pub warmstart_joints: bool,
@@ -36,6 +39,7 @@ impl Default for SimConfig {
             sim_hz: 120.0,
             substeps: 1,
             pgs_iterations: 8,
+            stabilization_iterations: 1,
             warmstart_joints: true,
             control_hz: 30.0,
             friction: 0.9,

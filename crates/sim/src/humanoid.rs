@@ -7,15 +7,17 @@
 //!   after its 2019 fix; its Bullet simulation used bounding-box inertia for capsules (thigh Ixx
 //!   0.0676 vs exact 0.0563 kg·m²). We take the exact one: it is what the shape is.
 //! - Impulse joints: spherical (3 angular motors), revolute about local z (1 motor, limits enforced
-//!   as in DeepMimic), fixed wrists. Parent-child contacts are disabled on every joint; every other pair
+//!   as in DeepMimic). A **fixed** joint (the wrists) is not a joint at all here: its body's collider
+//!   is attached to the parent's rigid body, which is the same physics with no joint to stretch and
+//!   two fewer bodies to solve. Parent-child contacts are disabled on every joint; every other pair
 //!   of bodies collides (DeepMimic's self-collision rule). Ground: a half-space at y = 0.
 //! - No damping, no restitution, friction `μ` on every collider combined by multiplication.
 
 use glam::{Quat, Vec3};
 use kinematics::{JointKind, Pose, PoseVelocity, Shape, Skeleton, WorldPose};
 use rapier3d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, ColliderHandle, FixedJointBuilder, GenericJoint,
-    Group, ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxis, MotorModel,
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJoint, Group,
+    ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxis, MotorModel,
     PhysicsWorld, RevoluteJointBuilder, RigidBodyBuilder, RigidBodyHandle, SharedShape,
     SphericalJointBuilder,
 };
@@ -28,7 +30,7 @@ const GROUND_GROUP: Group = Group::GROUP_2;
 /// The simulated character: handles into its world.
 #[derive(Clone, Debug)]
 pub struct Humanoid {
-    /// Rigid body of each joint (index = joint id).
+    /// Rigid body of each joint (index = joint id); a fixed joint shares its parent's.
     pub bodies: Vec<RigidBodyHandle>,
     /// Collider of each body.
     pub colliders: Vec<ColliderHandle>,
@@ -76,26 +78,42 @@ impl Humanoid {
         let mut bodies = Vec::with_capacity(n);
         let mut colliders = Vec::with_capacity(n);
         let mut joints = Vec::with_capacity(n);
+        // Offset of each joint from the origin of the rigid body that carries it (non-zero only for
+        // fixed joints, which ride on an ancestor's body; frames are parallel).
+        let mut offset_in_owner: Vec<Vec3> = Vec::with_capacity(n);
         for (j, (joint, body)) in skeleton.joints.iter().zip(&skeleton.bodies).enumerate() {
+            let collider_for = |translation: Vec3| {
+                ColliderBuilder::new(shared_shape(&body.shape))
+                    .translation(translation)
+                    .mass(body.mass_kg)
+                    .friction(config.friction)
+                    .friction_combine_rule(CoefficientCombineRule::Multiply)
+                    .restitution(0.0)
+                    .collision_groups(InteractionGroups::new(
+                        CHARACTER_GROUP,
+                        CHARACTER_GROUP | GROUND_GROUP,
+                        InteractionTestMode::And,
+                    ))
+                    .user_data(j as u128)
+            };
+            if let (JointKind::Fixed, Some(p)) = (joint.kind, joint.parent) {
+                let owner: RigidBodyHandle = bodies[p.0];
+                let offset = offset_in_owner[p.0] + joint.attach_m;
+                colliders
+                    .push(world.insert_collider(collider_for(offset + body.attach_m), Some(owner)));
+                bodies.push(owner);
+                joints.push(None);
+                offset_in_owner.push(offset);
+                continue;
+            }
+            offset_in_owner.push(Vec3::ZERO);
             let rb = RigidBodyBuilder::dynamic()
                 .translation(rest.joint_pos_world_m[j].into())
                 .can_sleep(false)
                 .linear_damping(0.0)
                 .angular_damping(0.0);
             let handle = world.insert_body(rb);
-            let collider = ColliderBuilder::new(shared_shape(&body.shape))
-                .translation(body.attach_m)
-                .mass(body.mass_kg)
-                .friction(config.friction)
-                .friction_combine_rule(CoefficientCombineRule::Multiply)
-                .restitution(0.0)
-                .collision_groups(InteractionGroups::new(
-                    CHARACTER_GROUP,
-                    CHARACTER_GROUP | GROUND_GROUP,
-                    InteractionTestMode::And,
-                ))
-                .user_data(j as u128);
-            colliders.push(world.insert_collider(collider, Some(handle)));
+            colliders.push(world.insert_collider(collider_for(body.attach_m), Some(handle)));
             bodies.push(handle);
             let joint_handle = joint.parent.map(|p| {
                 let data: GenericJoint = match joint.kind {
@@ -135,12 +153,11 @@ impl Humanoid {
                         }
                         b.build().into()
                     }
-                    JointKind::Fixed | JointKind::Root => FixedJointBuilder::new()
-                        .local_anchor1(joint.attach_m)
-                        .local_anchor2(Vec3::ZERO)
-                        .contacts_enabled(false)
-                        .build()
-                        .into(),
+                    JointKind::Fixed | JointKind::Root => {
+                        unreachable!(
+                            "fixed joints ride on their parent's body; only joint 0 is the root"
+                        )
+                    }
                 };
                 world.insert_impulse_joint(bodies[p.0], handle, data)
             });
@@ -150,6 +167,9 @@ impl Humanoid {
         world.integration_parameters.dt = (1.0 / config.sim_hz) as f32;
         world.integration_parameters.num_solver_iterations = config.substeps.max(1);
         world.integration_parameters.num_internal_pgs_iterations = config.pgs_iterations.max(1);
+        world
+            .integration_parameters
+            .num_internal_stabilization_iterations = config.stabilization_iterations.max(1);
         world.integration_parameters.warmstart_joints = config.warmstart_joints;
         Humanoid {
             bodies,
@@ -170,6 +190,9 @@ impl Humanoid {
     /// reset; `world_pose` must be the FK of a pose *with* velocities.
     pub fn set_state(&self, world: &mut PhysicsWorld, world_pose: &WorldPose) {
         for (j, &h) in self.bodies.iter().enumerate() {
+            if self.kinds[j] == JointKind::Fixed {
+                continue; // carried by its parent's body
+            }
             let rb = &mut world.bodies[h];
             rb.set_translation(world_pose.joint_pos_world_m[j].into(), true);
             rb.set_rotation(world_pose.joint_rot_world[j], true);

@@ -13,11 +13,14 @@
 //!
 //! Not for: learning (that is `ppo`) or drawing (`viewer`). This crate never sees Burn or egui.
 //!
-//! # Why impulse joints at 240 Hz
-//! Measured on this project's 2-core machine (figures in `docs/sim.md`, reproduced by the
-//! `env_step` benchmark and the `pd_servo` tests): impulse joints with implicit motors hold the
-//! fidelity tests at 240 Hz × 1 substep, while multibody joints cost 8–13× more per step
-//! (`../shared/docs/rust-stack.md` §1.4) and their ball-joint motor targets drift at large angles.
+//! # Why impulse joints at 120 Hz with 8 solver iterations
+//! Measured on this project's 2-core machine (`docs/sim.md`, reproduced by
+//! `cargo run --release -p sim --example rates`, the `env_step` benchmark and the `pd_servo` tests):
+//! impulse joints with implicit motors at 120 Hz × 1 substep × 8 PGS iterations track walk and
+//! spinkick within 2° of the converged 1200 Hz figures at 6k control steps/s per core, while multibody
+//! joints cost 8–13× more per step (`../shared/docs/rust-stack.md` §1.4) and their ball-joint motor
+//! targets drift at large angles. Their weak point is joint separation when every servo saturates
+//! (centimetres under random full-range actions), documented there.
 #![deny(missing_docs)]
 
 pub mod action;

@@ -8,7 +8,8 @@
 //! - Spherical targets are encoded per axis as `θᵢ = 2·asin(q*ᵢ)` of the target quaternion (w ≥ 0) in
 //!   the parent joint frame, which is exactly the impulse joint's own angular error, so the
 //!   equilibrium is the target rotation.
-//! - Revolute targets are the hinge angle.
+//! - Revolute targets are the hinge angle, clamped to the joint's limits (the limit is enforced; a
+//!   target past it would only press the joint into it with the full torque).
 //! - **Torque limits are per axis**: each of the three motor axes is clamped to DeepMimic's
 //!   `TorqueLim`, a box instead of DeepMimic's ball on the torque vector. A spherical joint can thus
 //!   exert up to √3× the limit along a diagonal (the PyBullet port does the same).
