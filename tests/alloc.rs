@@ -82,3 +82,60 @@ fn reward_step_fk_and_sampling_allocate_nothing() {
     });
     assert_eq!(n, 0, "allocations in 20 batched evaluations");
 }
+
+#[test]
+fn environment_step_work_outside_rapier_allocates_nothing() {
+    // Rapier's own step allocates a few times per physics step (islands, contact manifolds; about 7,
+    // docs/sim.md); everything mimic does around it must not.
+    let (s, walk) = load("walk");
+    let clip = std::sync::Arc::new(walk);
+    let mut env = sim::ImitationEnv::new(
+        std::sync::Arc::new(s.clone()),
+        clip.clone(),
+        sim::EnvConfig::default(),
+        1,
+        0,
+    )
+    .unwrap();
+    let mut obs = vec![0.0; env.observation_len()];
+    env.reset_at(0.0, &mut obs);
+    let mut target = clip.frame_pose(0).clone();
+    for _ in 0..10 {
+        clip.sample_pose(env.reference_time_s() + 1.0 / 30.0, &s, &mut target);
+        env.step_with_targets(&target.joint_rot_local, &mut obs);
+    }
+    let reward = ImitationReward::new(&s, RewardConfig::default().with_motion(true)).unwrap();
+    let mut history = reward.motion_history(1.0 / 30.0);
+    let space = env.action_space().clone();
+    let action = vec![0.1_f32; space.len()];
+    let mut targets = target.joint_rot_local.clone();
+    let mut state = CharacterState::new(&s);
+    let reference = CharacterState::new(&s);
+    let mut contacts = Vec::with_capacity(64);
+    let mut t = 0.0;
+    let mut counts = [0_u64; 8];
+    for _ in 0..20 {
+        counts[0] += allocations_during(|| space.decode(&action, &mut targets).unwrap());
+        let (world, humanoid) = env.world_mut();
+        // Rapier's step (not counted) also clears its list of joints modified since the last step.
+        world.step();
+        counts[1] +=
+            allocations_during(|| sim::pd_servo::set_targets(world, humanoid, &s, &targets));
+        counts[2] +=
+            allocations_during(|| humanoid.read(world, &mut state.pose, &mut state.velocity));
+        counts[3] += allocations_during(|| humanoid.ground_contacts(world, 0.001, &mut contacts));
+        counts[4] +=
+            allocations_during(|| drop(std::hint::black_box(humanoid.max_body_speed(world))));
+        counts[5] += allocations_during(|| state.update_world());
+        counts[6] += allocations_during(|| sim::write_observation(&state.world, 0.5, &mut obs));
+        t += 1.0 / 30.0;
+        counts[7] += allocations_during(|| {
+            drop(std::hint::black_box(
+                reward.step(&mut history, t, &state, &reference).unwrap(),
+            ))
+        });
+    }
+    let n: u64 = counts.iter().sum();
+    eprintln!("allocations by stage over 20 steps: {counts:?}");
+    assert_eq!(n, 0, "allocations in 20 steps of mimic's per-step work");
+}
