@@ -4,6 +4,8 @@
 //! - [`kinematics`]: skeletons, clips, forward kinematics.
 //! - [`reward`]: the imitation reward, the motion-encoding term, clip metrics.
 //! - [`sim`]: the humanoid in Rapier, PD servos, the imitation environment.
+//! - [`ppo`]: the PPO trainer on Burn.
 pub use kinematics;
 pub use reward;
 pub use sim;
+pub use ppo;

@@ -8,6 +8,7 @@
 //! - `motion`: the motion-encoding term, the pendulum case, history behaviour, batching.
 //! - `env`: resets, replay, bad actions, typed endings, determinism across thread counts.
 //! - `pd_servo`: the simulated humanoid holds, tracks, stays jointed, and falls without exploding.
+//! - `ppo`: the trainer solves a point-reaching task; GAE and losses are unit-tested in the crate.
 //! - `alloc`: the hot paths allocate nothing per step (counting allocator).
 mod util;
 
@@ -19,4 +20,5 @@ mod env;
 mod fk;
 mod motion;
 mod pd_servo;
+mod ppo;
 mod reward;

@@ -263,6 +263,19 @@ impl ImitationEnv {
         (&mut self.world, &self.humanoid)
     }
 
+    /// Position of this environment's RNG in its stream (restore it with
+    /// [`ImitationEnv::set_rng_word_pos`] to continue identically).
+    #[must_use]
+    pub fn rng_word_pos(&self) -> u128 {
+        self.rng.get_word_pos()
+    }
+
+    /// Moves this environment's RNG to a position previously read with
+    /// [`ImitationEnv::rng_word_pos`].
+    pub fn set_rng_word_pos(&mut self, pos: u128) {
+        self.rng.set_word_pos(pos);
+    }
+
     /// Sets the time limit of the current and later episodes (s): a curriculum hook.
     pub fn set_time_limit_s(&mut self, limit_s: f64) {
         self.time_limit_s = limit_s;
@@ -281,6 +294,11 @@ impl ImitationEnv {
 
     /// Starts an episode at reference time `t0_s` and writes the first observation.
     pub fn reset_at(&mut self, t0_s: f64, obs: &mut [f32]) {
+        // A fresh world each episode (about 30 µs): no contact cache, warm-start impulse or island
+        // ordering carries over, so an episode depends only on its start and its actions. This is what
+        // makes a resumed training run follow the uninterrupted one bit for bit.
+        self.world = PhysicsWorld::new();
+        self.humanoid = Humanoid::build(&mut self.world, &self.skeleton, &self.config.sim);
         let skeleton = &*self.skeleton;
         self.t_ref_s = t0_s;
         self.t_episode_s = 0.0;

@@ -1,0 +1,150 @@
+//! [`PpoConfig`]: every hyperparameter of a run, with its default and DeepMimic's value.
+//!
+//! Loadable from TOML or JSON (`--config FILE`, unknown keys rejected), overridden by flags, and
+//! written resolved into each run directory as `config.json`.
+
+use serde::{Deserialize, Serialize};
+
+/// Which optimiser updates the networks.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum OptimizerConfig {
+    /// Adam (default): β = (0.9, 0.999), ε = 1e-5.
+    Adam,
+    /// SGD with (non-Nesterov) momentum, as DeepMimic (momentum 0.9, actor lr 2.5e-6, critic lr 0.01).
+    Sgd {
+        /// Momentum coefficient.
+        momentum: f64,
+    },
+}
+
+/// Every setting of a PPO run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Clip to imitate: a shipped name (`walk`, `spinkick`, …) or a file path.
+    pub clip: String,
+    /// Total environment samples (control steps) to train for.
+    pub samples: u64,
+    /// Run seed: environments, action noise and network initialisation derive from it.
+    pub seed: u64,
+    /// Parallel environments. Rollouts are `[num_steps, num_envs]`.
+    pub num_envs: usize,
+    /// Control steps per environment per iteration; every iteration starts from fresh resets, so this
+    /// is also the longest training episode (256 steps = 8.5 s at 30 Hz).
+    pub num_steps: usize,
+    /// Worker threads for the environments (0 = all cores).
+    pub threads: usize,
+    /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
+    pub hidden: Vec<usize>,
+    /// Discount γ. DeepMimic: 0.95.
+    pub gamma: f32,
+    /// GAE λ. DeepMimic (TD(λ)): 0.95.
+    pub gae_lambda: f32,
+    /// PPO ratio clip ε. DeepMimic: 0.2.
+    pub clip_coef: f32,
+    /// Normalised advantages are clipped to ±this. DeepMimic `NormAdvClip`: 4.
+    pub norm_adv_clip: f32,
+    /// Passes over each batch. DeepMimic: 1.
+    pub update_epochs: usize,
+    /// Samples per minibatch. DeepMimic: 256.
+    pub minibatch_size: usize,
+    /// Actor learning rate. DeepMimic (SGD): 2.5e-6 in the code, 5e-5 in the paper.
+    pub actor_lr: f64,
+    /// Critic learning rate. DeepMimic (SGD): 0.01.
+    pub critic_lr: f64,
+    /// Optimiser.
+    pub optimizer: OptimizerConfig,
+    /// Global gradient-norm clip per network (0 = off).
+    pub max_grad_norm: f32,
+    /// Weight of the action bound loss: `0.5 · mean Σ violation²` of the mean action outside its
+    /// normalised bounds. DeepMimic: 1 (2021: 10).
+    pub bound_loss_coef: f32,
+    /// Standard deviation of the Gaussian policy in normalised action units. DeepMimic: 0.05, fixed.
+    pub action_std: f32,
+    /// Learn the log-std (starting at `action_std`) instead of keeping it fixed.
+    pub learn_log_std: bool,
+    /// Observation normaliser: statistics frozen after this many samples. DeepMimic: 1,000,000.
+    pub normalizer_samples: u64,
+    /// Episode-length curriculum (DeepMimic: 0.5 s → 20 s as (N / 32 M)⁴); off by default.
+    pub curriculum: bool,
+    /// Samples over which the curriculum reaches its end. DeepMimic: 32,000,000.
+    pub curriculum_samples: u64,
+    /// Switch the motion-encoding reward term on.
+    pub motion: bool,
+    /// Reward preset: `code` (DeepMimic 2018 code) or `paper`.
+    pub reward_preset: String,
+    /// Write a checkpoint every this many iterations (and at the end).
+    pub checkpoint_every: usize,
+    /// Run deterministic test episodes every this many iterations (0 = never during training).
+    pub test_every: usize,
+    /// Test episodes per evaluation (each up to `test_episode_s`).
+    pub test_episodes: usize,
+    /// Length of a test episode (s). DeepMimic: 20.
+    pub test_episode_s: f64,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        PpoConfig {
+            clip: "walk".into(),
+            samples: 20_000_000,
+            seed: 1,
+            num_envs: 16,
+            num_steps: 256,
+            threads: 0,
+            hidden: vec![1024, 512],
+            gamma: 0.95,
+            gae_lambda: 0.95,
+            clip_coef: 0.2,
+            norm_adv_clip: 4.0,
+            update_epochs: 1,
+            minibatch_size: 256,
+            actor_lr: 3e-5,
+            critic_lr: 3e-4,
+            optimizer: OptimizerConfig::Adam,
+            max_grad_norm: 1.0,
+            bound_loss_coef: 1.0,
+            action_std: 0.05,
+            learn_log_std: false,
+            normalizer_samples: 1_000_000,
+            curriculum: false,
+            curriculum_samples: 32_000_000,
+            motion: false,
+            reward_preset: "code".into(),
+            checkpoint_every: 10,
+            test_every: 20,
+            test_episodes: 4,
+            test_episode_s: 20.0,
+        }
+    }
+}
+
+impl PpoConfig {
+    /// Samples per iteration (`num_envs × num_steps`).
+    #[must_use]
+    pub fn batch_size(&self) -> usize {
+        self.num_envs * self.num_steps
+    }
+
+    /// Checks ranges; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |name: &str, ok: bool| if ok { Ok(()) } else { Err(format!("{name}: out of range")) };
+        pos("num_envs", self.num_envs > 0)?;
+        pos("num_steps", self.num_steps > 0)?;
+        pos("minibatch_size", self.minibatch_size > 0 && self.minibatch_size <= self.batch_size())?;
+        pos("update_epochs", self.update_epochs > 0)?;
+        pos("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0))?;
+        pos("gamma", (0.0..1.0).contains(&self.gamma))?;
+        pos("gae_lambda", (0.0..=1.0).contains(&self.gae_lambda))?;
+        pos("clip_coef", self.clip_coef > 0.0)?;
+        pos("action_std", self.action_std > 0.0)?;
+        pos("actor_lr", self.actor_lr > 0.0 && self.actor_lr.is_finite())?;
+        pos("critic_lr", self.critic_lr > 0.0 && self.critic_lr.is_finite())?;
+        pos("checkpoint_every", self.checkpoint_every > 0)?;
+        if !["code", "paper"].contains(&self.reward_preset.as_str()) {
+            return Err(format!("reward_preset: expected \"code\" or \"paper\", found {:?}", self.reward_preset));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,154 @@
+//! What the trainer needs from a batch of environments ([`VecEnvironment`]), and its implementation
+//! for mimic's imitation environments ([`ImitationVecEnv`]).
+
+use std::sync::Arc;
+
+use kinematics::{Clip, Skeleton};
+use sim::{EnvConfig, StepOutcome, VecEnv};
+
+use crate::gae::Ending;
+
+/// Statistics of one finished episode.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EpisodeStats {
+    /// Sum of rewards.
+    pub return_: f32,
+    /// Control steps.
+    pub length: usize,
+    /// Whether it ended by falling (or diverging).
+    pub fell: bool,
+}
+
+/// N environments stepped together with flat `[num_envs, …]` buffers.
+pub trait VecEnvironment {
+    /// Number of environments.
+    fn num_envs(&self) -> usize;
+    /// Observation width.
+    fn observation_len(&self) -> usize;
+    /// Action width.
+    fn action_len(&self) -> usize;
+    /// Normalised action bounds `(low, high)`, `[action_len]` each, for the bound loss.
+    fn action_bounds(&self) -> (Vec<f32>, Vec<f32>);
+    /// Observation dimensions with a fixed normalisation `(index, offset, scale)` (the phase).
+    fn fixed_normalization(&self) -> Vec<(usize, f32, f32)>;
+    /// Starts a fresh episode in every environment.
+    fn reset_all(&mut self);
+    /// Current observations `[num_envs, observation_len]`.
+    fn observations(&self) -> &[f32];
+    /// Steps every environment; finished ones reset. Fills the accessors below.
+    fn step(&mut self, actions: &[f32]) -> anyhow::Result<()>;
+    /// Rewards of the last step.
+    fn rewards(&self) -> &[f32];
+    /// Endings of the last step.
+    fn endings(&self) -> &[Ending];
+    /// Observations that ended the last step's episodes (valid where the ending is not `None`).
+    fn final_observations(&self) -> &[f32];
+    /// Episodes finished since the last call.
+    fn drain_episodes(&mut self) -> Vec<EpisodeStats>;
+    /// Per-environment RNG positions (saved in checkpoints).
+    fn rng_positions(&self) -> Vec<u128>;
+    /// Restores RNG positions.
+    fn set_rng_positions(&mut self, positions: &[u128]);
+}
+
+/// mimic's [`VecEnv`] with episode bookkeeping.
+pub struct ImitationVecEnv {
+    inner: VecEnv,
+    endings: Vec<Ending>,
+    running_return: Vec<f32>,
+    running_len: Vec<usize>,
+    finished: Vec<EpisodeStats>,
+    /// Mean of each reward term over the last step's environments is read by the trainer from here.
+    pub last_terms: Vec<reward::RewardTerms>,
+}
+
+impl ImitationVecEnv {
+    /// `num_envs` environments on `clip`.
+    pub fn new(skeleton: Arc<Skeleton>, clip: Arc<Clip>, config: &EnvConfig, num_envs: usize, seed: u64) -> anyhow::Result<Self> {
+        let inner = VecEnv::new(skeleton, clip, config, num_envs, seed)?;
+        Ok(ImitationVecEnv {
+            inner,
+            endings: vec![Ending::None; num_envs],
+            running_return: vec![0.0; num_envs],
+            running_len: vec![0; num_envs],
+            finished: Vec::new(),
+            last_terms: vec![reward::RewardTerms::default(); num_envs],
+        })
+    }
+
+    /// The wrapped environments.
+    pub fn inner_mut(&mut self) -> &mut VecEnv {
+        &mut self.inner
+    }
+}
+
+impl VecEnvironment for ImitationVecEnv {
+    fn num_envs(&self) -> usize {
+        self.inner.len()
+    }
+    fn observation_len(&self) -> usize {
+        self.inner.observation_len()
+    }
+    fn action_len(&self) -> usize {
+        self.inner.action_len()
+    }
+    fn action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
+        let dims = &self.inner.envs()[0].action_space().dims;
+        (dims.iter().map(|d| d.low).collect(), dims.iter().map(|d| d.high).collect())
+    }
+    fn fixed_normalization(&self) -> Vec<(usize, f32, f32)> {
+        vec![(0, 0.5, 2.0)]
+    }
+    fn reset_all(&mut self) {
+        self.inner.reset_all();
+        self.running_return.fill(0.0);
+        self.running_len.fill(0);
+    }
+    fn observations(&self) -> &[f32] {
+        &self.inner.observations
+    }
+    fn step(&mut self, actions: &[f32]) -> anyhow::Result<()> {
+        self.inner.step(actions)?;
+        for i in 0..self.inner.len() {
+            let o = self.inner.outcomes[i];
+            self.endings[i] = match o {
+                StepOutcome::Running => Ending::None,
+                StepOutcome::TimeLimit => Ending::Truncated,
+                StepOutcome::Fell | StepOutcome::ClipEnded | StepOutcome::Diverged => Ending::Terminal,
+            };
+            self.running_return[i] += self.inner.rewards[i];
+            self.running_len[i] += 1;
+            if o.is_done() {
+                self.finished.push(EpisodeStats {
+                    return_: self.running_return[i],
+                    length: self.running_len[i],
+                    fell: matches!(o, StepOutcome::Fell | StepOutcome::Diverged),
+                });
+                self.running_return[i] = 0.0;
+                self.running_len[i] = 0;
+            }
+        }
+        self.last_terms.copy_from_slice(&self.inner.terms);
+        Ok(())
+    }
+    fn rewards(&self) -> &[f32] {
+        &self.inner.rewards
+    }
+    fn endings(&self) -> &[Ending] {
+        &self.endings
+    }
+    fn final_observations(&self) -> &[f32] {
+        &self.inner.final_observations
+    }
+    fn drain_episodes(&mut self) -> Vec<EpisodeStats> {
+        std::mem::take(&mut self.finished)
+    }
+    fn rng_positions(&self) -> Vec<u128> {
+        self.inner.envs().iter().map(sim::ImitationEnv::rng_word_pos).collect()
+    }
+    fn set_rng_positions(&mut self, positions: &[u128]) {
+        for (e, &p) in self.inner.envs_mut().iter_mut().zip(positions) {
+            e.set_rng_word_pos(p);
+        }
+    }
+}

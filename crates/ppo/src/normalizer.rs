@@ -1,0 +1,131 @@
+//! Running observation normaliser: `(x − mean) / max(std, 0.02)`, statistics accumulated until a
+//! sample budget (DeepMimic: 1 M) and then frozen; chosen dimensions (the phase) keep a fixed
+//! transform instead (DeepMimic: `(φ − 0.5) · 2`).
+
+use serde::{Deserialize, Serialize};
+
+/// Per-dimension running statistics (f64 accumulators).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Normalizer {
+    count: f64,
+    mean: Vec<f64>,
+    m2: Vec<f64>,
+    /// Samples after which the statistics stop changing.
+    pub freeze_after: u64,
+    /// Floor on the standard deviation.
+    pub std_floor: f64,
+    /// Dimensions with a fixed `(x − offset)·scale`, not learned: `(index, offset, scale)`.
+    pub fixed: Vec<(usize, f32, f32)>,
+}
+
+impl Normalizer {
+    /// Statistics for `dim` values, mean 0 and std 1 until the first update.
+    #[must_use]
+    pub fn new(dim: usize, freeze_after: u64, fixed: Vec<(usize, f32, f32)>) -> Self {
+        Normalizer { count: 0.0, mean: vec![0.0; dim], m2: vec![0.0; dim], freeze_after, std_floor: 0.02, fixed }
+    }
+
+    /// Samples seen so far.
+    #[must_use]
+    pub fn count(&self) -> u64 {
+        self.count as u64
+    }
+
+    /// Whether the statistics are frozen.
+    #[must_use]
+    pub fn is_frozen(&self) -> bool {
+        self.count as u64 >= self.freeze_after
+    }
+
+    /// Adds a batch of rows (`[n, dim]`, row-major) to the statistics (Chan et al.'s parallel update),
+    /// unless frozen.
+    pub fn update(&mut self, rows: &[f32]) {
+        let dim = self.mean.len();
+        if self.is_frozen() || rows.is_empty() || dim == 0 {
+            return;
+        }
+        let n = (rows.len() / dim) as f64;
+        let mut batch_mean = vec![0.0_f64; dim];
+        for row in rows.chunks_exact(dim) {
+            for (m, &x) in batch_mean.iter_mut().zip(row) {
+                *m += f64::from(x);
+            }
+        }
+        batch_mean.iter_mut().for_each(|m| *m /= n);
+        let mut batch_m2 = vec![0.0_f64; dim];
+        for row in rows.chunks_exact(dim) {
+            for ((s, &x), m) in batch_m2.iter_mut().zip(row).zip(&batch_mean) {
+                let d = f64::from(x) - m;
+                *s += d * d;
+            }
+        }
+        let total = self.count + n;
+        for i in 0..dim {
+            let delta = batch_mean[i] - self.mean[i];
+            self.mean[i] += delta * n / total;
+            self.m2[i] += batch_m2[i] + delta * delta * self.count * n / total;
+        }
+        self.count = total;
+    }
+
+    /// Normalises rows in place.
+    pub fn apply(&self, rows: &mut [f32]) {
+        let dim = self.mean.len();
+        if self.count == 0.0 {
+            // Before any statistics: mean 0, std 1 (only the fixed transforms apply).
+            for row in rows.chunks_exact_mut(dim) {
+                for &(i, offset, scale) in &self.fixed {
+                    row[i] = (row[i] - offset) * scale;
+                }
+            }
+            return;
+        }
+        let inv_std: Vec<f32> =
+            self.m2.iter().map(|m2| (1.0 / (m2 / self.count).sqrt().max(self.std_floor)) as f32).collect();
+        let mean: Vec<f32> = self.mean.iter().map(|&m| m as f32).collect();
+        for row in rows.chunks_exact_mut(dim) {
+            for ((x, m), s) in row.iter_mut().zip(&mean).zip(&inv_std) {
+                *x = (*x - m) * s;
+            }
+            for &(i, offset, scale) in &self.fixed {
+                // Overwrites the learned transform for this dimension.
+                let raw = row[i] / inv_std[i] + mean[i];
+                row[i] = (raw - offset) * scale;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_match_a_direct_computation_and_freeze() {
+        let data: Vec<f32> = (0..200).map(|i| ((i * 37) % 101) as f32 * 0.1).collect();
+        let mut n = Normalizer::new(2, 1000, vec![]);
+        n.update(&data[..60]);
+        n.update(&data[60..]);
+        let col: Vec<f64> = data.iter().step_by(2).map(|&x| f64::from(x)).collect();
+        let mean = col.iter().sum::<f64>() / col.len() as f64;
+        let var = col.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / col.len() as f64;
+        let mut row = vec![data[0], data[1]];
+        n.apply(&mut row);
+        assert!(((f64::from(row[0])) - (f64::from(data[0]) - mean) / var.sqrt()).abs() < 1e-4);
+        let mut frozen = Normalizer::new(2, 50, vec![]);
+        frozen.update(&data[..100]);
+        let before = frozen.clone();
+        frozen.update(&data[100..]);
+        assert_eq!(before, frozen);
+    }
+
+    #[test]
+    fn fixed_dimensions_keep_their_transform() {
+        let mut n = Normalizer::new(2, 100, vec![(0, 0.5, 2.0)]);
+        n.update(&[0.1, 5.0, 0.9, 7.0]);
+        let mut row = vec![0.75, 6.0];
+        n.apply(&mut row);
+        assert!((row[0] - 0.5).abs() < 1e-5, "{row:?}");
+        assert!(row[1].abs() < 1e-5);
+    }
+}

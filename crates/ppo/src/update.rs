@@ -1,0 +1,148 @@
+//! The PPO losses and the global gradient-norm clip.
+//!
+//! - Actor: `−mean(min(ρ·Â, clip(ρ, 1−ε, 1+ε)·Â))` with `ρ = exp(log π − log π_old)` and `Â` the
+//!   normalised, clipped advantage; plus the bound loss `0.5·mean_batch Σ_dims violation²` of the
+//!   mean action outside its normalised bounds.
+//! - Critic: `0.5·mean((V_n − G_n)²)` in normalised value units (DeepMimic's form).
+//! - Burn clips gradients per tensor; PPO's `max_grad_norm` is over all of a network's parameters,
+//!   so [`clip_global_norm`] computes that norm with a visitor and rescales every gradient.
+
+use burn::module::{Module, ModuleVisitor, Param, ParamId};
+use burn::optim::GradientsParams;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// Clipped surrogate policy loss (to minimise).
+///
+/// # Shapes
+/// - logp, logp_old, adv: `[batch]` → scalar `[1]`.
+#[must_use]
+pub fn clipped_surrogate(logp: Tensor<1>, logp_old: Tensor<1>, adv: Tensor<1>, clip_coef: f32) -> (Tensor<1>, Tensor<1>) {
+    let ratio = (logp - logp_old).exp();
+    let unclipped = ratio.clone() * adv.clone();
+    let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
+    (unclipped.min_pair(clipped).mean().neg(), ratio)
+}
+
+/// Bound loss on mean actions outside `[low, high]` (normalised units).
+///
+/// # Shapes
+/// - mu: `[batch, d_act]`; low, high: `[d_act]` → scalar `[1]`.
+#[must_use]
+pub fn bound_loss(mu: Tensor<2>, low: Tensor<1>, high: Tensor<1>) -> Tensor<1> {
+    let over = (mu.clone() - high.unsqueeze_dim::<2>(0)).clamp_min(0.0);
+    let under = (mu - low.unsqueeze_dim::<2>(0)).clamp_max(0.0);
+    let v = over + under;
+    v.square().sum_dim(1).mean() * 0.5
+}
+
+/// Value loss in normalised units.
+#[must_use]
+pub fn value_loss(v_n: Tensor<1>, target_n: Tensor<1>) -> Tensor<1> {
+    (v_n - target_n).square().mean() * 0.5
+}
+
+struct ParamIds(Vec<(ParamId, usize)>);
+
+impl ModuleVisitor for ParamIds {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        if param.is_require_grad() {
+            self.0.push((param.id, D));
+        }
+    }
+}
+
+fn norm_sq<const D: usize>(grads: &GradientsParams, id: ParamId) -> f64 {
+    grads.get::<D>(id).map_or(0.0, |g| f64::from(g.square().sum().into_scalar::<f32>()))
+}
+
+fn scale<const D: usize>(grads: &mut GradientsParams, id: ParamId, s: f32) {
+    if let Some(g) = grads.remove::<D>(id) {
+        grads.register::<D>(id, g * s);
+    }
+}
+
+/// Rescales `grads` so that their global L2 norm over `module`'s trainable parameters is at most
+/// `max_norm`; returns the norm before clipping.
+pub fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max_norm: f32) -> f32 {
+    let mut ids = ParamIds(Vec::new());
+    module.visit(&mut ids);
+    let mut total = 0.0_f64;
+    for &(id, d) in &ids.0 {
+        total += match d {
+            1 => norm_sq::<1>(grads, id),
+            2 => norm_sq::<2>(grads, id),
+            3 => norm_sq::<3>(grads, id),
+            _ => 0.0,
+        };
+    }
+    let norm = total.sqrt() as f32;
+    if max_norm > 0.0 && norm > max_norm {
+        let s = max_norm / (norm + 1e-6);
+        for &(id, d) in &ids.0 {
+            match d {
+                1 => scale::<1>(grads, id, s),
+                2 => scale::<2>(grads, id, s),
+                3 => scale::<3>(grads, id, s),
+                _ => {}
+            }
+        }
+    }
+    norm
+}
+
+/// A `[rows, cols]` tensor from a row-major slice.
+#[must_use]
+pub fn tensor2(data: &[f32], rows: usize, cols: usize, device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(data.to_vec(), [rows, cols]), device)
+}
+
+/// A `[n]` tensor from a slice.
+#[must_use]
+pub fn tensor1(data: &[f32], device: &Device) -> Tensor<1> {
+    Tensor::from_data(TensorData::new(data.to_vec(), [data.len()]), device)
+}
+
+/// A tensor's values as a `Vec<f32>`.
+#[must_use]
+pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().as_slice::<f32>().expect("f32 tensor").to_vec()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The clipped objective on fixed numbers, against a hand computation.
+    #[test]
+    fn clipped_objective_matches_hand_computed_values() {
+        let d = Device::default();
+        let logp_old = tensor1(&[0.0, 0.0, 0.0, 0.0], &d);
+        // ratios e^0.1 = 1.105 (inside), e^0.5 = 1.649 (clipped to 1.2), e^-0.5 = 0.607 (clipped to 0.8), e^-0.1
+        let logp = tensor1(&[0.1, 0.5, -0.5, -0.1], &d);
+        let adv = tensor1(&[1.0, 1.0, -1.0, -2.0], &d);
+        let (loss, ratio) = clipped_surrogate(logp, logp_old, adv, 0.2);
+        let r: Vec<f32> = to_vec(ratio);
+        let terms = [
+            (r[0] * 1.0).min(r[0].clamp(0.8, 1.2) * 1.0),
+            (r[1] * 1.0).min(1.2 * 1.0),
+            (r[2] * -1.0).min(0.8 * -1.0),
+            (r[3] * -2.0).min(r[3].clamp(0.8, 1.2) * -2.0),
+        ];
+        let expect = -(terms.iter().sum::<f32>()) / 4.0;
+        let got = to_vec(loss)[0];
+        assert!((got - expect).abs() < 1e-6, "{got} vs {expect}");
+        // By hand: 1.10517, 1.2, -0.8 (min of -0.6065 and -0.8), -2·0.904837 = -1.80967.
+        assert!((expect - (-(1.105_171 + 1.2 - 0.8 - 1.809_675) / 4.0)).abs() < 1e-5);
+    }
+
+    #[test]
+    fn bound_loss_counts_only_violations() {
+        let d = Device::default();
+        let mu = tensor2(&[0.5, 2.0, -3.0, 0.0], 2, 2, &d);
+        let low = tensor1(&[-1.0, -1.0], &d);
+        let high = tensor1(&[1.0, 1.0], &d);
+        // Row 0: (0.5 ok, 2.0 → 1.0 over); row 1: (-3 → -2 under, 0 ok). 0.5·mean(1, 4) = 1.25.
+        let got = to_vec(bound_loss(mu, low, high))[0];
+        assert!((got - 1.25).abs() < 1e-6, "{got}");
+    }
+}
