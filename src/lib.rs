@@ -6,6 +6,6 @@
 //! - [`sim`]: the humanoid in Rapier, PD servos, the imitation environment.
 //! - [`ppo`]: the PPO trainer on Burn.
 pub use kinematics;
+pub use ppo;
 pub use reward;
 pub use sim;
-pub use ppo;

@@ -43,8 +43,14 @@ impl PointEnv {
     }
 
     fn reset(&mut self, i: usize) {
-        self.pos[i] = [self.rng.random_range(-1.0..1.0), self.rng.random_range(-1.0..1.0)];
-        self.target[i] = [self.rng.random_range(-1.0..1.0), self.rng.random_range(-1.0..1.0)];
+        self.pos[i] = [
+            self.rng.random_range(-1.0..1.0),
+            self.rng.random_range(-1.0..1.0),
+        ];
+        self.target[i] = [
+            self.rng.random_range(-1.0..1.0),
+            self.rng.random_range(-1.0..1.0),
+        ];
         self.steps[i] = 0;
         self.episode_return[i] = 0.0;
         self.write_obs(i);
@@ -91,14 +97,19 @@ impl VecEnvironment for PointEnv {
                 self.pos[i][k] += 0.1 * actions[i * 2 + k].clamp(-1.0, 1.0);
             }
             self.steps[i] += 1;
-            let d2 = (self.pos[i][0] - self.target[i][0]).powi(2) + (self.pos[i][1] - self.target[i][1]).powi(2);
+            let d2 = (self.pos[i][0] - self.target[i][0]).powi(2)
+                + (self.pos[i][1] - self.target[i][1]).powi(2);
             self.rewards[i] = (-4.0 * d2).exp();
             self.episode_return[i] += self.rewards[i];
             self.write_obs(i);
             if self.steps[i] >= HORIZON {
                 self.endings[i] = Ending::Truncated;
                 self.final_obs[i * 5..(i + 1) * 5].copy_from_slice(&self.obs[i * 5..(i + 1) * 5]);
-                self.done.push(EpisodeStats { return_: self.episode_return[i], length: HORIZON, fell: false });
+                self.done.push(EpisodeStats {
+                    return_: self.episode_return[i],
+                    length: HORIZON,
+                    fell: false,
+                });
                 self.reset(i);
             } else {
                 self.endings[i] = Ending::None;
@@ -151,7 +162,16 @@ fn ppo_learns_to_reach_a_point() {
         first.get_or_insert(stats.mean_reward);
         last = stats.mean_reward;
     }
-    eprintln!("point reaching: mean reward per step {:.3} → {last:.3}", first.unwrap());
-    assert!(first.unwrap() < 0.5, "the task is not trivially solved at the start");
-    assert!(last > 0.75, "mean reward per step after 60k samples: {last}");
+    eprintln!(
+        "point reaching: mean reward per step {:.3} → {last:.3}",
+        first.unwrap()
+    );
+    assert!(
+        first.unwrap() < 0.5,
+        "the task is not trivially solved at the start"
+    );
+    assert!(
+        last > 0.75,
+        "mean reward per step after 60k samples: {last}"
+    );
 }

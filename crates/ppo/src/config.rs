@@ -129,21 +129,39 @@ impl PpoConfig {
 
     /// Checks ranges; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        let pos = |name: &str, ok: bool| if ok { Ok(()) } else { Err(format!("{name}: out of range")) };
+        let pos = |name: &str, ok: bool| {
+            if ok {
+                Ok(())
+            } else {
+                Err(format!("{name}: out of range"))
+            }
+        };
         pos("num_envs", self.num_envs > 0)?;
         pos("num_steps", self.num_steps > 0)?;
-        pos("minibatch_size", self.minibatch_size > 0 && self.minibatch_size <= self.batch_size())?;
+        pos(
+            "minibatch_size",
+            self.minibatch_size > 0 && self.minibatch_size <= self.batch_size(),
+        )?;
         pos("update_epochs", self.update_epochs > 0)?;
-        pos("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0))?;
+        pos(
+            "hidden",
+            !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+        )?;
         pos("gamma", (0.0..1.0).contains(&self.gamma))?;
         pos("gae_lambda", (0.0..=1.0).contains(&self.gae_lambda))?;
         pos("clip_coef", self.clip_coef > 0.0)?;
         pos("action_std", self.action_std > 0.0)?;
         pos("actor_lr", self.actor_lr > 0.0 && self.actor_lr.is_finite())?;
-        pos("critic_lr", self.critic_lr > 0.0 && self.critic_lr.is_finite())?;
+        pos(
+            "critic_lr",
+            self.critic_lr > 0.0 && self.critic_lr.is_finite(),
+        )?;
         pos("checkpoint_every", self.checkpoint_every > 0)?;
         if !["code", "paper"].contains(&self.reward_preset.as_str()) {
-            return Err(format!("reward_preset: expected \"code\" or \"paper\", found {:?}", self.reward_preset));
+            return Err(format!(
+                "reward_preset: expected \"code\" or \"paper\", found {:?}",
+                self.reward_preset
+            ));
         }
         Ok(())
     }

@@ -49,6 +49,13 @@ pub trait VecEnvironment {
     fn rng_positions(&self) -> Vec<u128>;
     /// Restores RNG positions.
     fn set_rng_positions(&mut self, positions: &[u128]);
+    /// Mean reward terms (pose, velocity, end effector, root, COM, motion) since the last call, for
+    /// environments that report them.
+    fn drain_reward_terms(&mut self) -> Option<[f32; 6]> {
+        None
+    }
+    /// Sets every environment's episode time limit (s), for a curriculum.
+    fn set_time_limit_s(&mut self, _limit_s: f64) {}
 }
 
 /// mimic's [`VecEnv`] with episode bookkeeping.
@@ -58,13 +65,21 @@ pub struct ImitationVecEnv {
     running_return: Vec<f32>,
     running_len: Vec<usize>,
     finished: Vec<EpisodeStats>,
-    /// Mean of each reward term over the last step's environments is read by the trainer from here.
+    /// Reward terms of the last step.
     pub last_terms: Vec<reward::RewardTerms>,
+    term_sums: [f64; 6],
+    term_count: [u64; 6],
 }
 
 impl ImitationVecEnv {
     /// `num_envs` environments on `clip`.
-    pub fn new(skeleton: Arc<Skeleton>, clip: Arc<Clip>, config: &EnvConfig, num_envs: usize, seed: u64) -> anyhow::Result<Self> {
+    pub fn new(
+        skeleton: Arc<Skeleton>,
+        clip: Arc<Clip>,
+        config: &EnvConfig,
+        num_envs: usize,
+        seed: u64,
+    ) -> anyhow::Result<Self> {
         let inner = VecEnv::new(skeleton, clip, config, num_envs, seed)?;
         Ok(ImitationVecEnv {
             inner,
@@ -73,6 +88,8 @@ impl ImitationVecEnv {
             running_len: vec![0; num_envs],
             finished: Vec::new(),
             last_terms: vec![reward::RewardTerms::default(); num_envs],
+            term_sums: [0.0; 6],
+            term_count: [0; 6],
         })
     }
 
@@ -94,7 +111,10 @@ impl VecEnvironment for ImitationVecEnv {
     }
     fn action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
         let dims = &self.inner.envs()[0].action_space().dims;
-        (dims.iter().map(|d| d.low).collect(), dims.iter().map(|d| d.high).collect())
+        (
+            dims.iter().map(|d| d.low).collect(),
+            dims.iter().map(|d| d.high).collect(),
+        )
     }
     fn fixed_normalization(&self) -> Vec<(usize, f32, f32)> {
         vec![(0, 0.5, 2.0)]
@@ -114,7 +134,9 @@ impl VecEnvironment for ImitationVecEnv {
             self.endings[i] = match o {
                 StepOutcome::Running => Ending::None,
                 StepOutcome::TimeLimit => Ending::Truncated,
-                StepOutcome::Fell | StepOutcome::ClipEnded | StepOutcome::Diverged => Ending::Terminal,
+                StepOutcome::Fell | StepOutcome::ClipEnded | StepOutcome::Diverged => {
+                    Ending::Terminal
+                }
             };
             self.running_return[i] += self.inner.rewards[i];
             self.running_len[i] += 1;
@@ -129,6 +151,24 @@ impl VecEnvironment for ImitationVecEnv {
             }
         }
         self.last_terms.copy_from_slice(&self.inner.terms);
+        for t in &self.inner.terms {
+            for (k, v) in [
+                Some(t.pose),
+                Some(t.velocity),
+                Some(t.end_effector),
+                Some(t.root),
+                Some(t.com),
+                t.motion,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                if let Some(v) = v {
+                    self.term_sums[k] += f64::from(v);
+                    self.term_count[k] += 1;
+                }
+            }
+        }
         Ok(())
     }
     fn rewards(&self) -> &[f32] {
@@ -144,11 +184,31 @@ impl VecEnvironment for ImitationVecEnv {
         std::mem::take(&mut self.finished)
     }
     fn rng_positions(&self) -> Vec<u128> {
-        self.inner.envs().iter().map(sim::ImitationEnv::rng_word_pos).collect()
+        self.inner
+            .envs()
+            .iter()
+            .map(sim::ImitationEnv::rng_word_pos)
+            .collect()
     }
     fn set_rng_positions(&mut self, positions: &[u128]) {
         for (e, &p) in self.inner.envs_mut().iter_mut().zip(positions) {
             e.set_rng_word_pos(p);
+        }
+    }
+    fn drain_reward_terms(&mut self) -> Option<[f32; 6]> {
+        let mut out = [f32::NAN; 6];
+        for k in 0..6 {
+            if self.term_count[k] > 0 {
+                out[k] = (self.term_sums[k] / self.term_count[k] as f64) as f32;
+            }
+        }
+        self.term_sums = [0.0; 6];
+        self.term_count = [0; 6];
+        Some(out)
+    }
+    fn set_time_limit_s(&mut self, limit_s: f64) {
+        for e in self.inner.envs_mut() {
+            e.set_time_limit_s(limit_s);
         }
     }
 }

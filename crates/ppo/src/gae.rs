@@ -40,7 +40,9 @@ pub fn compute_gae(
     returns: &mut [f32],
 ) {
     let n = num_steps * num_envs;
-    assert!(rewards.len() == n && values.len() == n && next_values.len() == n && endings.len() == n);
+    assert!(
+        rewards.len() == n && values.len() == n && next_values.len() == n && endings.len() == n
+    );
     assert!(advantages.len() == n && returns.len() == n);
     for e in 0..num_envs {
         let mut next_adv = 0.0_f32;
@@ -51,7 +53,11 @@ pub fn compute_gae(
                 Ending::Truncated | Ending::None => next_values[i],
             };
             let delta = rewards[i] + gamma * bootstrap - values[i];
-            let carry = if endings[i] == Ending::None { gamma * gae_lambda * next_adv } else { 0.0 };
+            let carry = if endings[i] == Ending::None {
+                gamma * gae_lambda * next_adv
+            } else {
+                0.0
+            };
             let adv = delta + carry;
             advantages[i] = adv;
             returns[i] = adv + values[i];
@@ -74,7 +80,18 @@ mod tests {
         let mut adv = [0.0; 3];
         let mut ret = [0.0; 3];
         // Continuing at the end: bootstrap from next value 1.0.
-        compute_gae(3, 1, &rewards, &values, &next_values, &[Ending::None; 3], g, l, &mut adv, &mut ret);
+        compute_gae(
+            3,
+            1,
+            &rewards,
+            &values,
+            &next_values,
+            &[Ending::None; 3],
+            g,
+            l,
+            &mut adv,
+            &mut ret,
+        );
         let d2 = 2.0 + g * 1.0 - 0.6;
         let d1 = 0.5 + g * 0.6 - 0.4;
         let d0 = 1.0 + g * 0.4 - 0.2;
@@ -86,13 +103,35 @@ mod tests {
         }
         assert!((ret[0] - (a0 + 0.2)).abs() < 1e-6);
         // A fall at step 1: no bootstrap there, and the chain is cut.
-        compute_gae(3, 1, &rewards, &values, &next_values, &[Ending::None, Ending::Terminal, Ending::None], g, l, &mut adv, &mut ret);
+        compute_gae(
+            3,
+            1,
+            &rewards,
+            &values,
+            &next_values,
+            &[Ending::None, Ending::Terminal, Ending::None],
+            g,
+            l,
+            &mut adv,
+            &mut ret,
+        );
         let a1_fall = 0.5 - 0.4;
         assert!((adv[1] - a1_fall).abs() < 1e-6);
         assert!((adv[0] - (d0 + g * l * a1_fall)).abs() < 1e-6);
         assert!((adv[2] - a2).abs() < 1e-6);
         // A time limit at step 1: bootstrap from the final observation's value, chain cut.
-        compute_gae(3, 1, &rewards, &values, &next_values, &[Ending::None, Ending::Truncated, Ending::None], g, l, &mut adv, &mut ret);
+        compute_gae(
+            3,
+            1,
+            &rewards,
+            &values,
+            &next_values,
+            &[Ending::None, Ending::Truncated, Ending::None],
+            g,
+            l,
+            &mut adv,
+            &mut ret,
+        );
         assert!((adv[1] - d1).abs() < 1e-6);
         assert!((adv[0] - (d0 + g * l * d1)).abs() < 1e-6);
     }
@@ -104,7 +143,18 @@ mod tests {
         let next = [0.0; 4];
         let mut adv = [0.0; 4];
         let mut ret = [0.0; 4];
-        compute_gae(2, 2, &rewards, &values, &next, &[Ending::None; 4], 0.5, 1.0, &mut adv, &mut ret);
+        compute_gae(
+            2,
+            2,
+            &rewards,
+            &values,
+            &next,
+            &[Ending::None; 4],
+            0.5,
+            1.0,
+            &mut adv,
+            &mut ret,
+        );
         // env 0: rewards 1, 1 → A1 = 1, A0 = 1 + 0.5·1 = 1.5; env 1: all zero.
         assert_eq!(adv, [1.5, 0.0, 1.0, 0.0]);
     }

@@ -12,11 +12,16 @@
 //! Not for: simulation (that is `sim`) or drawing characters (`viewer`).
 #![deny(missing_docs)]
 
+pub mod checkpoint;
+pub mod cli;
 pub mod config;
 pub mod envs;
+pub mod evaluate;
 pub mod gae;
+pub mod metrics;
 pub mod normalizer;
 pub mod policy;
+pub mod run;
 pub mod train;
 pub mod update;
 

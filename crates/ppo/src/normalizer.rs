@@ -22,7 +22,14 @@ impl Normalizer {
     /// Statistics for `dim` values, mean 0 and std 1 until the first update.
     #[must_use]
     pub fn new(dim: usize, freeze_after: u64, fixed: Vec<(usize, f32, f32)>) -> Self {
-        Normalizer { count: 0.0, mean: vec![0.0; dim], m2: vec![0.0; dim], freeze_after, std_floor: 0.02, fixed }
+        Normalizer {
+            count: 0.0,
+            mean: vec![0.0; dim],
+            m2: vec![0.0; dim],
+            freeze_after,
+            std_floor: 0.02,
+            fixed,
+        }
     }
 
     /// Samples seen so far.
@@ -80,8 +87,11 @@ impl Normalizer {
             }
             return;
         }
-        let inv_std: Vec<f32> =
-            self.m2.iter().map(|m2| (1.0 / (m2 / self.count).sqrt().max(self.std_floor)) as f32).collect();
+        let inv_std: Vec<f32> = self
+            .m2
+            .iter()
+            .map(|m2| (1.0 / (m2 / self.count).sqrt().max(self.std_floor)) as f32)
+            .collect();
         let mean: Vec<f32> = self.mean.iter().map(|&m| m as f32).collect();
         for row in rows.chunks_exact_mut(dim) {
             for ((x, m), s) in row.iter_mut().zip(&mean).zip(&inv_std) {

@@ -39,7 +39,11 @@ impl MlpConfig {
         let mut layers = Vec::new();
         let mut d = self.d_input;
         for &h in &self.hidden {
-            layers.push(LinearConfig::new(d, h).with_initializer(Initializer::XavierUniform { gain: 1.0 }).init(device));
+            layers.push(
+                LinearConfig::new(d, h)
+                    .with_initializer(Initializer::XavierUniform { gain: 1.0 })
+                    .init(device),
+            );
             d = h;
         }
         let mut head = LinearConfig::new(d, self.d_output);
@@ -88,17 +92,42 @@ pub struct Critic {
 
 /// Builds an actor with `log_std = ln(action_std)`; frozen unless `learn_log_std`.
 #[must_use]
-pub fn actor(d_obs: usize, d_act: usize, hidden: &[usize], action_std: f32, learn_log_std: bool, device: &Device) -> Actor {
-    let mean = MlpConfig { d_input: d_obs, hidden: hidden.to_vec(), d_output: d_act, head_init_scale: Some(0.01) }.init(device);
+pub fn actor(
+    d_obs: usize,
+    d_act: usize,
+    hidden: &[usize],
+    action_std: f32,
+    learn_log_std: bool,
+    device: &Device,
+) -> Actor {
+    let mean = MlpConfig {
+        d_input: d_obs,
+        hidden: hidden.to_vec(),
+        d_output: d_act,
+        head_init_scale: Some(0.01),
+    }
+    .init(device);
     let log_std = Tensor::<1>::full([d_act], action_std.ln(), device);
-    let log_std = if learn_log_std { Param::from_tensor(log_std) } else { Param::from_tensor(log_std).set_require_grad(false) };
+    let log_std = if learn_log_std {
+        Param::from_tensor(log_std)
+    } else {
+        Param::from_tensor(log_std).set_require_grad(false)
+    };
     Actor { mean, log_std }
 }
 
 /// Builds a critic.
 #[must_use]
 pub fn critic(d_obs: usize, hidden: &[usize], device: &Device) -> Critic {
-    Critic { net: MlpConfig { d_input: d_obs, hidden: hidden.to_vec(), d_output: 1, head_init_scale: None }.init(device) }
+    Critic {
+        net: MlpConfig {
+            d_input: d_obs,
+            hidden: hidden.to_vec(),
+            d_output: 1,
+            head_init_scale: None,
+        }
+        .init(device),
+    }
 }
 
 impl Critic {
@@ -119,5 +148,7 @@ pub fn log_prob(mu: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor
     let k = mu.dims()[1] as f32;
     let ls = log_std.unsqueeze_dim::<2>(0);
     let z = (actions - mu) / ls.clone().exp();
-    (z.square().sum_dim(1).squeeze_dim::<1>(1) * -0.5) - ls.sum() - 0.5 * k * (2.0 * std::f32::consts::PI).ln()
+    (z.square().sum_dim(1).squeeze_dim::<1>(1) * -0.5)
+        - ls.sum()
+        - 0.5 * k * (2.0 * std::f32::consts::PI).ln()
 }

@@ -7,7 +7,9 @@
 //! iteration ends is bootstrapped like a time limit.
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig, momentum::MomentumConfig};
+use burn::optim::{
+    AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig, momentum::MomentumConfig,
+};
 use burn::tensor::Device;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -17,7 +19,9 @@ use crate::envs::{EpisodeStats, VecEnvironment};
 use crate::gae::{Ending, compute_gae};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic, log_prob};
-use crate::update::{bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss};
+use crate::update::{
+    bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss,
+};
 
 /// Values are `VALUE_OFFSET + VALUE_SCALE · v_n`: DeepMimic's normalisation for rewards in [0, 1]
 /// and γ = 0.95 (bounds [0, 20]). Recomputed from γ in [`Trainer::new`].
@@ -95,9 +99,13 @@ pub struct Trainer<E: VecEnvironment> {
 fn optimizer(kind: OptimizerConfig) -> ModuleOptimizer {
     match kind {
         OptimizerConfig::Adam => AdamConfig::new().with_epsilon(1e-5).init(),
-        OptimizerConfig::Sgd { momentum } => {
-            SgdConfig::new().with_momentum(Some(MomentumConfig::new().with_momentum(momentum).with_nesterov(false))).init()
-        }
+        OptimizerConfig::Sgd { momentum } => SgdConfig::new()
+            .with_momentum(Some(
+                MomentumConfig::new()
+                    .with_momentum(momentum)
+                    .with_nesterov(false),
+            ))
+            .init(),
     }
 }
 
@@ -107,9 +115,17 @@ impl<E: VecEnvironment> Trainer<E> {
         let device = Device::default().autodiff();
         device.seed(config.seed);
         let (d_obs, d_act) = (envs.observation_len(), envs.action_len());
-        let actor = actor(d_obs, d_act, &config.hidden, config.action_std, config.learn_log_std, &device);
+        let actor = actor(
+            d_obs,
+            d_act,
+            &config.hidden,
+            config.action_std,
+            config.learn_log_std,
+            &device,
+        );
         let critic = critic(d_obs, &config.hidden, &device);
-        let normalizer = Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
+        let normalizer =
+            Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         rng.set_stream(u64::MAX);
         let (low, high) = envs.action_bounds();
@@ -126,7 +142,10 @@ impl<E: VecEnvironment> Trainer<E> {
             rng,
             samples: 0,
             iteration: 0,
-            value: ValueScale { offset: 0.5 * v_max, scale: 0.5 * v_max },
+            value: ValueScale {
+                offset: 0.5 * v_max,
+                scale: 0.5 * v_max,
+            },
             low,
             high,
         }
@@ -143,7 +162,8 @@ impl<E: VecEnvironment> Trainer<E> {
         let critic_inf = self.critic.valid();
         let log_std: Vec<f32> = to_vec(actor_inf.log_std.val());
         let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
-        let log_norm_const: f32 = log_std.iter().sum::<f32>() + 0.5 * d_act as f32 * (2.0 * std::f32::consts::PI).ln();
+        let log_norm_const: f32 =
+            log_std.iter().sum::<f32>() + 0.5 * d_act as f32 * (2.0 * std::f32::consts::PI).ln();
 
         // ── Rollout ───────────────────────────────────────────────────────────────────────────
         let mut obs_raw = vec![0.0_f32; total * d_obs];
@@ -195,10 +215,13 @@ impl<E: VecEnvironment> Trainer<E> {
                 if t + 1 == t_max && e == Ending::None {
                     // The segment ends here: bootstrap from the current observation.
                     e = Ending::Truncated;
-                    truncated_obs.extend_from_slice(&self.envs.observations()[i * d_obs..(i + 1) * d_obs]);
+                    truncated_obs
+                        .extend_from_slice(&self.envs.observations()[i * d_obs..(i + 1) * d_obs]);
                     truncated_at.push(idx);
                 } else if e == Ending::Truncated {
-                    truncated_obs.extend_from_slice(&self.envs.final_observations()[i * d_obs..(i + 1) * d_obs]);
+                    truncated_obs.extend_from_slice(
+                        &self.envs.final_observations()[i * d_obs..(i + 1) * d_obs],
+                    );
                     truncated_at.push(idx);
                 }
                 endings[idx] = e;
@@ -213,7 +236,12 @@ impl<E: VecEnvironment> Trainer<E> {
         }
         if !truncated_at.is_empty() {
             self.normalizer.apply(&mut truncated_obs);
-            let v = to_vec(critic_inf.forward(tensor2(&truncated_obs, truncated_at.len(), d_obs, &inference)));
+            let v = to_vec(critic_inf.forward(tensor2(
+                &truncated_obs,
+                truncated_at.len(),
+                d_obs,
+                &inference,
+            )));
             for (&idx, vi) in truncated_at.iter().zip(v) {
                 next_values[idx] = self.value.offset + self.value.scale * vi;
             }
@@ -225,13 +253,30 @@ impl<E: VecEnvironment> Trainer<E> {
         let learn_start = std::time::Instant::now();
         let mut adv = vec![0.0_f32; total];
         let mut ret = vec![0.0_f32; total];
-        compute_gae(t_max, n, &rewards, &values, &next_values, &endings, c.gamma, c.gae_lambda, &mut adv, &mut ret);
+        compute_gae(
+            t_max,
+            n,
+            &rewards,
+            &values,
+            &next_values,
+            &endings,
+            c.gamma,
+            c.gae_lambda,
+            &mut adv,
+            &mut ret,
+        );
         let mean = adv.iter().sum::<f32>() / total as f32;
         let var = adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / total as f32;
         let inv = 1.0 / (var.sqrt() + 1e-5);
-        let adv_n: Vec<f32> = adv.iter().map(|a| ((a - mean) * inv).clamp(-c.norm_adv_clip, c.norm_adv_clip)).collect();
+        let adv_n: Vec<f32> = adv
+            .iter()
+            .map(|a| ((a - mean) * inv).clamp(-c.norm_adv_clip, c.norm_adv_clip))
+            .collect();
         let v_max = 1.0 / (1.0 - c.gamma);
-        let ret_n: Vec<f32> = ret.iter().map(|g| (g.clamp(0.0, v_max) - self.value.offset) / self.value.scale).collect();
+        let ret_n: Vec<f32> = ret
+            .iter()
+            .map(|g| (g.clamp(0.0, v_max) - self.value.offset) / self.value.scale)
+            .collect();
 
         // ── Epochs × minibatches ──────────────────────────────────────────────────────────────
         let low = tensor1(&self.low, &self.device);
@@ -239,8 +284,13 @@ impl<E: VecEnvironment> Trainer<E> {
         let mut order: Vec<usize> = (0..total).collect();
         let (mut pl_sum, mut vl_sum, mut kl_sum, mut cf_sum, mut batches) = (0.0, 0.0, 0.0, 0.0, 0);
         let mb = c.minibatch_size;
-        let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret) =
-            (Vec::with_capacity(mb * d_obs), Vec::with_capacity(mb * d_act), Vec::new(), Vec::new(), Vec::new());
+        let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret) = (
+            Vec::with_capacity(mb * d_obs),
+            Vec::with_capacity(mb * d_act),
+            Vec::new(),
+            Vec::new(),
+            Vec::new(),
+        );
         for _ in 0..c.update_epochs {
             for i in (1..total).rev() {
                 let j = self.rng.random_range(0..=i);
@@ -266,9 +316,19 @@ impl<E: VecEnvironment> Trainer<E> {
                 let x = tensor2(&b_obs, m, d_obs, &self.device);
                 // Actor.
                 let mu = self.actor.mean.forward(x.clone());
-                let lp = log_prob(mu.clone(), self.actor.log_std.val(), tensor2(&b_act, m, d_act, &self.device));
-                let (surrogate, ratio) = clipped_surrogate(lp, tensor1(&b_logp, &self.device), tensor1(&b_adv, &self.device), c.clip_coef);
-                let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
+                let lp = log_prob(
+                    mu.clone(),
+                    self.actor.log_std.val(),
+                    tensor2(&b_act, m, d_act, &self.device),
+                );
+                let (surrogate, ratio) = clipped_surrogate(
+                    lp,
+                    tensor1(&b_logp, &self.device),
+                    tensor1(&b_adv, &self.device),
+                    c.clip_coef,
+                );
+                let loss = surrogate.clone()
+                    + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
                 let mut grads = GradientsParams::from_grads(loss.backward(), &self.actor);
                 clip_global_norm(&self.actor, &mut grads, c.max_grad_norm);
                 self.actor = self.actor_opt.step(c.actor_lr, self.actor.clone(), grads);
@@ -277,11 +337,14 @@ impl<E: VecEnvironment> Trainer<E> {
                 let vl = value_loss(v, tensor1(&b_ret, &self.device));
                 let mut grads = GradientsParams::from_grads(vl.backward(), &self.critic);
                 clip_global_norm(&self.critic, &mut grads, c.max_grad_norm);
-                self.critic = self.critic_opt.step(c.critic_lr, self.critic.clone(), grads);
+                self.critic = self
+                    .critic_opt
+                    .step(c.critic_lr, self.critic.clone(), grads);
                 // Diagnostics.
                 let r = to_vec(ratio.inner());
                 kl_sum += r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32;
-                cf_sum += r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
+                cf_sum +=
+                    r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
                 pl_sum += to_vec(surrogate.inner())[0];
                 vl_sum += to_vec(vl.inner())[0];
                 batches += 1;
@@ -320,7 +383,11 @@ impl<E: VecEnvironment> Trainer<E> {
         let mut o = obs_raw.to_vec();
         self.normalizer.apply(&mut o);
         let actor = self.actor.valid();
-        to_vec(actor.mean.forward(tensor2(&o, o.len() / d_obs, d_obs, &Device::default())))
+        to_vec(
+            actor
+                .mean
+                .forward(tensor2(&o, o.len() / d_obs, d_obs, &Device::default())),
+        )
     }
 }
 

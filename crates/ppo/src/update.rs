@@ -16,7 +16,12 @@ use burn::tensor::{Device, Tensor, TensorData};
 /// # Shapes
 /// - logp, logp_old, adv: `[batch]` → scalar `[1]`.
 #[must_use]
-pub fn clipped_surrogate(logp: Tensor<1>, logp_old: Tensor<1>, adv: Tensor<1>, clip_coef: f32) -> (Tensor<1>, Tensor<1>) {
+pub fn clipped_surrogate(
+    logp: Tensor<1>,
+    logp_old: Tensor<1>,
+    adv: Tensor<1>,
+    clip_coef: f32,
+) -> (Tensor<1>, Tensor<1>) {
     let ratio = (logp - logp_old).exp();
     let unclipped = ratio.clone() * adv.clone();
     let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
@@ -52,7 +57,9 @@ impl ModuleVisitor for ParamIds {
 }
 
 fn norm_sq<const D: usize>(grads: &GradientsParams, id: ParamId) -> f64 {
-    grads.get::<D>(id).map_or(0.0, |g| f64::from(g.square().sum().into_scalar::<f32>()))
+    grads
+        .get::<D>(id)
+        .map_or(0.0, |g| f64::from(g.square().sum().into_scalar::<f32>()))
 }
 
 fn scale<const D: usize>(grads: &mut GradientsParams, id: ParamId, s: f32) {
@@ -105,7 +112,10 @@ pub fn tensor1(data: &[f32], device: &Device) -> Tensor<1> {
 /// A tensor's values as a `Vec<f32>`.
 #[must_use]
 pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data().as_slice::<f32>().expect("f32 tensor").to_vec()
+    t.into_data()
+        .as_slice::<f32>()
+        .expect("f32 tensor")
+        .to_vec()
 }
 
 #[cfg(test)]

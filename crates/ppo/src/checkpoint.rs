@@ -1,0 +1,258 @@
+//! [`Checkpoint`]: everything needed to resume a run, in one file written atomically.
+//!
+//! Layout: the magic line `MIMIC-CHECKPOINT 1\n`, an 8-byte little-endian header length, a JSON
+//! header (counters, RNG positions, normaliser, config, section lengths, FNV-1a checksum of the
+//! payload), then the payload: actor, critic, actor optimiser and critic optimiser as Burn records.
+//! It is written to `NAME.tmp` and renamed over `NAME`, so a reader sees the old checkpoint or the
+//! new one, never half of one. A truncated or altered file gives [`CheckpointError`], not a panic.
+
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::store::ModuleRecord;
+use burn::tensor::Bytes;
+use serde::{Deserialize, Serialize};
+
+use crate::config::PpoConfig;
+use crate::envs::VecEnvironment;
+use crate::normalizer::Normalizer;
+use crate::train::Trainer;
+
+const MAGIC: &[u8] = b"MIMIC-CHECKPOINT 1\n";
+
+/// A checkpoint that cannot be read or written.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum CheckpointError {
+    /// File system error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not a mimic checkpoint, truncated, or corrupted.
+    #[error("{path}: not a valid mimic checkpoint: {reason}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The checkpoint does not fit this run (different network or environment sizes).
+    #[error("{path}: does not match this run: {reason}")]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// What differs.
+        reason: String,
+    },
+}
+
+/// The checkpoint's JSON header.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Header {
+    /// The run's resolved configuration.
+    pub config: PpoConfig,
+    /// Samples so far.
+    pub samples: u64,
+    /// Iterations so far.
+    pub iteration: u64,
+    /// Trainer RNG position.
+    pub rng_word_pos: String,
+    /// Environment RNG positions.
+    pub env_rng_word_pos: Vec<String>,
+    /// Observation normaliser.
+    pub normalizer: Normalizer,
+    /// Observation and action widths.
+    pub dims: (usize, usize),
+    /// Lengths of the payload sections (actor, critic, actor optimiser, critic optimiser).
+    pub sections: Vec<u64>,
+    /// FNV-1a 64 of the payload.
+    pub checksum: u64,
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+fn corrupt(path: &Path, reason: impl Into<String>) -> CheckpointError {
+    CheckpointError::Corrupt {
+        path: path.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+/// Writes `trainer`'s full state to `path` atomically.
+pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), CheckpointError> {
+    let io = |source| CheckpointError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let rec = |e: burn::store::RecordError| corrupt(path, format!("serialising: {e}"));
+    let blobs: Vec<Vec<u8>> = vec![
+        trainer
+            .actor
+            .clone()
+            .into_record()
+            .into_bytes()
+            .map_err(rec)?
+            .to_vec(),
+        trainer
+            .critic
+            .clone()
+            .into_record()
+            .into_bytes()
+            .map_err(rec)?
+            .to_vec(),
+        trainer.actor_opt.into_bytes().map_err(rec)?.to_vec(),
+        trainer.critic_opt.into_bytes().map_err(rec)?.to_vec(),
+    ];
+    let payload: Vec<u8> = blobs.concat();
+    let header = Header {
+        config: trainer.config.clone(),
+        samples: trainer.samples,
+        iteration: trainer.iteration,
+        rng_word_pos: trainer.rng.get_word_pos().to_string(),
+        env_rng_word_pos: trainer
+            .envs
+            .rng_positions()
+            .iter()
+            .map(u128::to_string)
+            .collect(),
+        normalizer: trainer.normalizer.clone(),
+        dims: (trainer.envs.observation_len(), trainer.envs.action_len()),
+        sections: blobs.iter().map(|b| b.len() as u64).collect(),
+        checksum: fnv1a(&payload),
+    };
+    let json = serde_json::to_vec(&header).map_err(|e| corrupt(path, e.to_string()))?;
+    let mut out = Vec::with_capacity(MAGIC.len() + 8 + json.len() + payload.len());
+    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&payload);
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, &out).map_err(io)?;
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Reads a checkpoint's header and payload sections, verifying structure and checksum.
+pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
+    let data = std::fs::read(path).map_err(|source| CheckpointError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    if !data.starts_with(MAGIC) {
+        return Err(corrupt(path, "missing the MIMIC-CHECKPOINT header"));
+    }
+    let rest = &data[MAGIC.len()..];
+    if rest.len() < 8 {
+        return Err(corrupt(path, "truncated before the header length"));
+    }
+    let hlen = u64::from_le_bytes(rest[..8].try_into().expect("8 bytes")) as usize;
+    let rest = &rest[8..];
+    if rest.len() < hlen {
+        return Err(corrupt(
+            path,
+            format!("truncated in the header ({} of {hlen} bytes)", rest.len()),
+        ));
+    }
+    let header: Header =
+        serde_json::from_slice(&rest[..hlen]).map_err(|e| corrupt(path, format!("header: {e}")))?;
+    let payload = &rest[hlen..];
+    let expected: u64 = header.sections.iter().sum();
+    if payload.len() as u64 != expected {
+        return Err(corrupt(
+            path,
+            format!(
+                "payload is {} bytes, the header promises {expected}",
+                payload.len()
+            ),
+        ));
+    }
+    if fnv1a(payload) != header.checksum {
+        return Err(corrupt(path, "checksum mismatch: the payload was altered"));
+    }
+    let mut sections = Vec::new();
+    let mut at = 0;
+    for &len in &header.sections {
+        sections.push(payload[at..at + len as usize].to_vec());
+        at += len as usize;
+    }
+    if sections.len() != 4 {
+        return Err(corrupt(
+            path,
+            format!("expected 4 sections, found {}", sections.len()),
+        ));
+    }
+    Ok((header, sections))
+}
+
+/// Restores `trainer` (built with the checkpoint's config) from `path`.
+pub fn restore<E: VecEnvironment>(
+    trainer: &mut Trainer<E>,
+    path: &Path,
+) -> Result<Header, CheckpointError> {
+    let (header, sections) = read(path)?;
+    let dims = (trainer.envs.observation_len(), trainer.envs.action_len());
+    if header.dims != dims {
+        return Err(CheckpointError::Mismatch {
+            path: path.to_owned(),
+            reason: format!(
+                "observation/action sizes {:?}, this run has {dims:?}",
+                header.dims
+            ),
+        });
+    }
+    if header.config.hidden != trainer.config.hidden {
+        return Err(CheckpointError::Mismatch {
+            path: path.to_owned(),
+            reason: format!(
+                "hidden layers {:?}, this run has {:?}",
+                header.config.hidden, trainer.config.hidden
+            ),
+        });
+    }
+    let bad = |what: &str, e: String| corrupt(path, format!("{what}: {e}"));
+    let record = |i: usize| {
+        ModuleRecord::from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
+            .map_err(|e| bad("network record", e.to_string()))
+    };
+    trainer.actor = trainer
+        .actor
+        .clone()
+        .try_load_record(record(0)?)
+        .map_err(|e| bad("actor", e.to_string()))?;
+    trainer.critic = trainer
+        .critic
+        .clone()
+        .try_load_record(record(1)?)
+        .map_err(|e| bad("critic", e.to_string()))?;
+    let opt = |o: burn::optim::ModuleOptimizer, i: usize| {
+        o.from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
+            .map_err(|e| bad("optimiser", e.to_string()))
+    };
+    trainer.actor_opt = opt(trainer.actor_opt.clone(), 2)?;
+    trainer.critic_opt = opt(trainer.critic_opt.clone(), 3)?;
+    trainer.normalizer = header.normalizer.clone();
+    trainer.samples = header.samples;
+    trainer.iteration = header.iteration;
+    let pos = |s: &str| {
+        s.parse::<u128>()
+            .map_err(|e| bad("rng position", e.to_string()))
+    };
+    trainer.rng.set_word_pos(pos(&header.rng_word_pos)?);
+    let env_pos = header
+        .env_rng_word_pos
+        .iter()
+        .map(|s| pos(s))
+        .collect::<Result<Vec<_>, _>>()?;
+    trainer.envs.set_rng_positions(&env_pos);
+    Ok(header)
+}

@@ -1,0 +1,167 @@
+//! Command-line flags → a resolved [`PpoConfig`] and what to do with it.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::config::PpoConfig;
+
+/// `ppo`: train, resume, evaluate or plot mimic runs.
+#[derive(Parser, Debug)]
+#[command(
+    name = "ppo",
+    about = "Train a simulated humanoid to imitate a motion clip with PPO",
+    args_conflicts_with_subcommands = true
+)]
+pub struct Cli {
+    /// Plot instead of training.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Clip to imitate: a shipped name (walk, spinkick, backflip, …) or a clip file.
+    #[arg(long)]
+    pub clip: Option<String>,
+    /// Total samples (control steps) to train for.
+    #[arg(long)]
+    pub samples: Option<u64>,
+    /// Run seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Run directory (default: runs/CLIP-sSEED[-motion]).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Continue the run in this directory from its checkpoint (optionally with a new --samples).
+    #[arg(long, conflicts_with = "out")]
+    pub resume: Option<PathBuf>,
+    /// Evaluate a checkpoint (file or run directory) and exit.
+    #[arg(long)]
+    pub eval: Option<PathBuf>,
+    /// Episodes for --eval.
+    #[arg(long, default_value_t = 8)]
+    pub episodes: usize,
+    /// A TOML or JSON file with any PpoConfig fields; flags override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Parallel environments.
+    #[arg(long)]
+    pub num_envs: Option<usize>,
+    /// Control steps per environment per iteration.
+    #[arg(long)]
+    pub num_steps: Option<usize>,
+    /// Worker threads (0 = all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Hidden layer sizes, comma separated (default 1024,512).
+    #[arg(long, value_delimiter = ',')]
+    pub hidden: Option<Vec<usize>>,
+    /// Reward preset.
+    #[arg(long, value_enum)]
+    pub reward_preset: Option<PresetArg>,
+    /// Add the motion-encoding term to the reward.
+    #[arg(long)]
+    pub motion: bool,
+    /// DeepMimic's episode-length curriculum (0.5 s → 20 s).
+    #[arg(long)]
+    pub curriculum: bool,
+    /// Actor learning rate.
+    #[arg(long)]
+    pub actor_lr: Option<f64>,
+    /// Critic learning rate.
+    #[arg(long)]
+    pub critic_lr: Option<f64>,
+    /// Passes over each batch.
+    #[arg(long)]
+    pub update_epochs: Option<usize>,
+    /// Samples per minibatch.
+    #[arg(long)]
+    pub minibatch_size: Option<usize>,
+    /// Test every N iterations (0 = never).
+    #[arg(long)]
+    pub test_every: Option<usize>,
+}
+
+/// Reward presets.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum PresetArg {
+    /// DeepMimic 2018 code.
+    Code,
+    /// The paper's formula.
+    Paper,
+}
+
+/// Subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Overlay a column of several runs' metrics.csv on one SVG.
+    Plot {
+        /// Run directories.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output SVG file.
+        #[arg(long)]
+        out: PathBuf,
+        /// Column to plot (any metrics.csv column).
+        #[arg(long, default_value = "mean_reward")]
+        column: String,
+    },
+}
+
+impl Cli {
+    /// The configuration: defaults, then `--config`, then flags.
+    pub fn resolve(&self) -> anyhow::Result<PpoConfig> {
+        let mut c = match &self.config {
+            None => PpoConfig::default(),
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("reading {}", path.display()))?;
+                if path.extension().is_some_and(|e| e == "json") {
+                    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?
+                } else {
+                    toml::from_str(&text).with_context(|| format!("{}", path.display()))?
+                }
+            }
+        };
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { c.$f = v; } )* };
+        }
+        set!(
+            clip,
+            samples,
+            seed,
+            num_envs,
+            num_steps,
+            threads,
+            hidden,
+            actor_lr,
+            critic_lr,
+            update_epochs,
+            minibatch_size,
+            test_every
+        );
+        if let Some(p) = self.reward_preset {
+            c.reward_preset = match p {
+                PresetArg::Code => "code".into(),
+                PresetArg::Paper => "paper".into(),
+            };
+        }
+        c.motion |= self.motion;
+        c.curriculum |= self.curriculum;
+        c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
+        Ok(c)
+    }
+
+    /// The run directory for a new run.
+    #[must_use]
+    pub fn out_dir(&self, c: &PpoConfig) -> PathBuf {
+        self.out.clone().unwrap_or_else(|| {
+            let clip = std::path::Path::new(&c.clip)
+                .file_stem()
+                .map_or_else(|| c.clip.clone(), |s| s.to_string_lossy().into_owned());
+            PathBuf::from("runs").join(format!(
+                "{clip}-s{}{}",
+                c.seed,
+                if c.motion { "-motion" } else { "" }
+            ))
+        })
+    }
+}

@@ -1,0 +1,294 @@
+//! A training run on disk: run directory, resolved config, metrics, learning curve, checkpoints,
+//! progress bar, Ctrl-C. `main` is a thin shell over [`train_run`], [`evaluate_run`] and [`plot_runs`].
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, bail};
+use indicatif::{ProgressBar, ProgressStyle};
+use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
+use reward::{Preset, RewardConfig};
+use sim::EnvConfig;
+
+use crate::checkpoint;
+use crate::config::PpoConfig;
+use crate::envs::{ImitationVecEnv, VecEnvironment};
+use crate::evaluate::{Evaluation, evaluate};
+use crate::metrics::{COLUMNS, MetricsWriter, read_column, svg_plot};
+use crate::train::Trainer;
+
+/// File name of a run's checkpoint.
+pub const CHECKPOINT: &str = "checkpoint.mimic";
+
+/// The folder of shipped clips (`motions/` in the repository; `MIMIC_MOTIONS` overrides).
+#[must_use]
+pub fn motions_dir() -> PathBuf {
+    std::env::var_os("MIMIC_MOTIONS").map_or_else(
+        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../motions")),
+        PathBuf::from,
+    )
+}
+
+/// Names of the shipped clips (`walk`, `spinkick`, …).
+#[must_use]
+pub fn shipped_clips() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(motions_dir())
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    e.file_name()
+                        .to_str()
+                        .and_then(|n| n.strip_prefix("humanoid3d_"))
+                        .and_then(|n| n.strip_suffix(".txt"))
+                        .map(str::to_owned)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// Resolves `--clip`: a shipped name or a path to a clip file.
+pub fn resolve_clip(name_or_path: &str) -> anyhow::Result<PathBuf> {
+    let p = Path::new(name_or_path);
+    if p.is_file() {
+        return Ok(p.to_owned());
+    }
+    let shipped = motions_dir().join(format!("humanoid3d_{name_or_path}.txt"));
+    if shipped.is_file() {
+        return Ok(shipped);
+    }
+    bail!(
+        "no clip {name_or_path:?}: not a file, and not a shipped clip (shipped: {})",
+        shipped_clips().join(", ")
+    )
+}
+
+/// The environment configuration a PPO config implies (reward preset, motion term).
+#[must_use]
+pub fn env_config(config: &PpoConfig) -> EnvConfig {
+    let preset = if config.reward_preset == "paper" {
+        Preset::Paper
+    } else {
+        Preset::DeepMimic2018Code
+    };
+    EnvConfig {
+        reward: RewardConfig::preset(preset).with_motion(config.motion),
+        ..EnvConfig::default()
+    }
+}
+
+fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
+    let skeleton = humanoid3d();
+    let path = resolve_clip(&config.clip)?;
+    let clip = Clip::load(&path, &skeleton, ClipOptions::default())?;
+    Ok((Arc::new(skeleton), Arc::new(clip)))
+}
+
+/// Builds a trainer for `config` on its clip.
+pub fn build_trainer(
+    config: &PpoConfig,
+) -> anyhow::Result<(Trainer<ImitationVecEnv>, Arc<Skeleton>, Arc<Clip>)> {
+    config
+        .validate()
+        .map_err(|e| anyhow::anyhow!("config: {e}"))?;
+    let (skeleton, clip) = load_clip(config)?;
+    let envs = ImitationVecEnv::new(
+        skeleton.clone(),
+        clip.clone(),
+        &env_config(config),
+        config.num_envs,
+        config.seed,
+    )?;
+    Ok((Trainer::new(config.clone(), envs), skeleton, clip))
+}
+
+/// DeepMimic's episode-length curriculum: 0.5 s → 20 s as `(samples / anneal)⁴`.
+#[must_use]
+pub fn curriculum_time_limit_s(samples: u64, anneal_samples: u64, end_s: f64) -> f64 {
+    let f = (samples as f64 / anneal_samples.max(1) as f64)
+        .min(1.0)
+        .powi(4);
+    0.5 + f * (end_s - 0.5)
+}
+
+/// Evaluates a trainer's deterministic policy.
+pub fn evaluate_trainer(
+    trainer: &Trainer<ImitationVecEnv>,
+    skeleton: &Arc<Skeleton>,
+    clip: &Arc<Clip>,
+    episodes: usize,
+) -> anyhow::Result<Evaluation> {
+    let c = &trainer.config;
+    evaluate(
+        skeleton,
+        clip,
+        &env_config(c),
+        c.test_episode_s,
+        episodes,
+        c.seed ^ 0x7e57,
+        &mut |obs| trainer.act_deterministic(obs),
+    )
+}
+
+/// The configuration saved in a run directory's checkpoint, with an optional new sample budget.
+pub fn resume_config(out: &Path, samples: Option<u64>) -> anyhow::Result<PpoConfig> {
+    let (header, _) = checkpoint::read(&out.join(CHECKPOINT))?;
+    Ok(PpoConfig {
+        samples: samples.unwrap_or(header.config.samples),
+        ..header.config
+    })
+}
+
+/// Trains (or resumes, if `resume` is set, from the checkpoint in `out`: pass the config from
+/// [`resume_config`]) until the sample budget or until `stop` is raised; checkpoints at the end
+/// either way.
+pub fn train_run(
+    config: PpoConfig,
+    out: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let ckpt = out.join(CHECKPOINT);
+    if !resume && ckpt.exists() {
+        bail!(
+            "{} already holds a run; pass --resume {} to continue it, or choose another --out",
+            out.display(),
+            out.display()
+        );
+    }
+    let (mut trainer, skeleton, clip) = build_trainer(&config)?;
+    if resume {
+        checkpoint::restore(&mut trainer, &ckpt)?;
+    }
+    std::fs::write(
+        out.join("config.json"),
+        serde_json::to_string_pretty(&config)?,
+    )?;
+    let mut metrics = MetricsWriter::open(out)?;
+    let bar = ProgressBar::new(config.samples);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:30} {human_pos}/{human_len} samples  {per_sec}  ETA {eta}  {msg}",
+    )?);
+    bar.set_position(trainer.samples);
+    let started = std::time::Instant::now();
+    let start_samples = trainer.samples;
+    let mut last_test = f64::NAN;
+    while trainer.samples < config.samples && !stop.load(Ordering::SeqCst) {
+        if config.curriculum {
+            trainer.envs.set_time_limit_s(curriculum_time_limit_s(
+                trainer.samples,
+                config.curriculum_samples,
+                config.test_episode_s,
+            ));
+        }
+        let (s, _) = trainer.iteration()?;
+        let terms = trainer.envs.drain_reward_terms().unwrap_or([f32::NAN; 6]);
+        let mut test = (f64::NAN, f64::NAN);
+        if config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
+            let e = evaluate_trainer(&trainer, &skeleton, &clip, config.test_episodes)?;
+            test = (e.mean_return, e.normalized_return);
+            last_test = e.normalized_return;
+        }
+        let wall = started.elapsed().as_secs_f64();
+        let sps = (trainer.samples - start_samples) as f64 / wall.max(1e-9);
+        let row = [
+            s.iteration as f64,
+            s.samples as f64,
+            wall,
+            sps,
+            f64::from(s.train_return),
+            test.0,
+            test.1,
+            f64::from(s.episode_length),
+            f64::from(s.fall_fraction),
+            f64::from(s.mean_reward),
+            f64::from(terms[0]),
+            f64::from(terms[1]),
+            f64::from(terms[2]),
+            f64::from(terms[3]),
+            f64::from(terms[4]),
+            f64::from(terms[5]),
+            f64::from(s.policy_loss),
+            f64::from(s.value_loss),
+            f64::from(s.approx_kl),
+            f64::from(s.clip_fraction),
+            f64::from(s.action_std),
+            s.sim_s,
+            s.inference_s,
+            s.learn_s,
+        ];
+        debug_assert_eq!(row.len(), COLUMNS.len());
+        metrics.write(&row)?;
+        bar.set_position(trainer.samples);
+        bar.set_message(format!(
+            "return {:.1}  reward/step {:.3}  test {:.3}",
+            s.train_return, s.mean_reward, last_test
+        ));
+        if trainer.iteration % config.checkpoint_every as u64 == 0 {
+            checkpoint::save(&trainer, &ckpt)?;
+            write_plot(out)?;
+        }
+    }
+    checkpoint::save(&trainer, &ckpt)?;
+    write_plot(out)?;
+    bar.finish_with_message(if stop.load(Ordering::SeqCst) {
+        "interrupted: checkpoint saved"
+    } else {
+        "done"
+    });
+    Ok(())
+}
+
+fn write_plot(out: &Path) -> anyhow::Result<()> {
+    let csv = out.join("metrics.csv");
+    let name = out
+        .file_name()
+        .map_or_else(|| "run".to_owned(), |n| n.to_string_lossy().into_owned());
+    let mut series = vec![(
+        format!("{name}: reward per step"),
+        read_column(&csv, "mean_reward").map_err(anyhow::Error::msg)?,
+    )];
+    let test = read_column(&csv, "normalized_test_return").map_err(anyhow::Error::msg)?;
+    if !test.is_empty() {
+        series.push((format!("{name}: normalised test return"), test));
+    }
+    std::fs::write(
+        out.join("learning_curve.svg"),
+        svg_plot(&format!("mimic: {name}"), "reward", &series),
+    )?;
+    Ok(())
+}
+
+/// Loads a checkpoint (a file, or a run directory holding one) and evaluates it.
+pub fn evaluate_run(path: &Path, episodes: usize) -> anyhow::Result<Evaluation> {
+    let file = if path.is_dir() {
+        path.join(CHECKPOINT)
+    } else {
+        path.to_owned()
+    };
+    let (header, _) = checkpoint::read(&file)?;
+    let (mut trainer, skeleton, clip) = build_trainer(&header.config)?;
+    checkpoint::restore(&mut trainer, &file)?;
+    evaluate_trainer(&trainer, &skeleton, &clip, episodes)
+}
+
+/// Overlays `column` of several runs on one SVG.
+pub fn plot_runs(runs: &[PathBuf], column: &str, out: &Path) -> anyhow::Result<()> {
+    let mut series = Vec::new();
+    for r in runs {
+        let name = r.file_name().map_or_else(
+            || r.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        );
+        series.push((
+            name,
+            read_column(&r.join("metrics.csv"), column).map_err(anyhow::Error::msg)?,
+        ));
+    }
+    std::fs::write(out, svg_plot(&format!("mimic: {column}"), column, &series))?;
+    Ok(())
+}
