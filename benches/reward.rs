@@ -9,8 +9,7 @@ use mimic::kinematics::{CharacterState, Clip, ClipOptions, humanoid3d};
 use mimic::reward::{ImitationReward, RewardBatch, RewardConfig};
 
 fn clip(name: &str) -> Clip {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join(format!("motions/humanoid3d_{name}.txt"));
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("motions/humanoid3d_{name}.txt"));
     Clip::load(&path, &humanoid3d(), ClipOptions::default()).expect("shipped clip")
 }
 

@@ -48,10 +48,7 @@ fn allocations_during(f: impl FnOnce()) -> u64 {
 #[test]
 fn reward_step_fk_and_sampling_allocate_nothing() {
     // The counter itself works.
-    assert_eq!(
-        allocations_during(|| drop(std::hint::black_box(vec![1_u8; 8]))),
-        1
-    );
+    assert_eq!(allocations_during(|| drop(std::hint::black_box(vec![1_u8; 8]))), 1);
     let (s, walk) = load("walk");
     let (_, spinkick) = load("spinkick");
     let reward = ImitationReward::new(&s, RewardConfig::default().with_motion(true)).unwrap();
@@ -63,10 +60,7 @@ fn reward_step_fk_and_sampling_allocate_nothing() {
             let t = f64::from(i) / 30.0;
             sim.set_from_clip(&walk, t, &s);
             reference.set_from_clip(&spinkick, t, &s);
-            total += reward
-                .step(&mut history, t, &sim, &reference)
-                .unwrap()
-                .total;
+            total += reward.step(&mut history, t, &sim, &reference).unwrap().total;
         }
     });
     assert_eq!(n, 0, "allocations in 100 reward steps");
@@ -119,20 +113,17 @@ fn environment_step_work_outside_rapier_allocates_nothing() {
         let (world, humanoid) = env.world_mut();
         // Rapier's step (not counted) also clears its list of joints modified since the last step.
         world.step();
-        counts[1] +=
-            allocations_during(|| sim::pd_servo::set_targets(world, humanoid, &s, &targets));
-        counts[2] +=
-            allocations_during(|| humanoid.read(world, &mut state.pose, &mut state.velocity));
+        counts[1] += allocations_during(|| sim::pd_servo::set_targets(world, humanoid, &s, &targets));
+        counts[2] += allocations_during(|| humanoid.read(world, &mut state.pose, &mut state.velocity));
         counts[3] += allocations_during(|| humanoid.ground_contacts(world, 0.001, &mut contacts));
-        counts[4] +=
-            allocations_during(|| drop(std::hint::black_box(humanoid.max_body_speed(world))));
+        counts[4] += allocations_during(|| {
+            std::hint::black_box(humanoid.max_body_speed(world));
+        });
         counts[5] += allocations_during(|| state.update_world());
         counts[6] += allocations_during(|| sim::write_observation(&state.world, 0.5, &mut obs));
         t += 1.0 / 30.0;
         counts[7] += allocations_during(|| {
-            drop(std::hint::black_box(
-                reward.step(&mut history, t, &state, &reference).unwrap(),
-            ))
+            std::hint::black_box(reward.step(&mut history, t, &state, &reference).unwrap());
         });
     }
     let n: u64 = counts.iter().sum();

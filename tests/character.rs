@@ -59,13 +59,7 @@ fn humanoid_has_45_kg_34_dof_43_pose_values() {
     let w = s.normalized_diff_weights();
     assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6);
     assert!((w[0] - 0.208333).abs() < 1e-5 && (w[1] - 0.104167).abs() < 1e-5);
-    assert_eq!(
-        s.joints
-            .iter()
-            .filter(|j| j.kind == JointKind::Revolute)
-            .count(),
-        4
-    );
+    assert_eq!(s.joints.iter().filter(|j| j.kind == JointKind::Revolute).count(), 4);
 }
 
 #[test]
@@ -79,11 +73,7 @@ fn rest_pose_is_1_62_m_tall_with_soles_at_minus_0_8814() {
     };
     let top = st.world.body_pos_world_m[head].y + radius_m;
     assert!((lowest + 0.8814).abs() < 5e-4, "soles at {lowest}");
-    assert!(
-        (top - lowest - 1.619).abs() < 1e-3,
-        "height {}",
-        top - lowest
-    );
+    assert!((top - lowest - 1.619).abs() < 1e-3, "height {}", top - lowest);
     // Rest-pose joint positions from the reference (root at the origin).
     let p = &st.world.joint_pos_world_m;
     assert!((p[2] - glam::Vec3A::new(0.0, 0.4600, 0.0)).length() < 1e-3);
@@ -94,10 +84,9 @@ fn rest_pose_is_1_62_m_tall_with_soles_at_minus_0_8814() {
 #[test]
 fn malformed_character_file_names_the_joint_and_field() {
     let character = shared("deepmimic_config/humanoid3d.txt");
-    let text =
-        std::fs::read_to_string(&character)
-            .unwrap()
-            .replacen("\"revolute\"", "\"hinge\"", 1);
+    let text = std::fs::read_to_string(&character)
+        .unwrap()
+        .replacen("\"revolute\"", "\"hinge\"", 1);
     let p = crate::util::temp_file("bad_character.txt", &text);
     let err = load_character(&CharacterFiles {
         character: &p,

@@ -3,14 +3,12 @@
 //! constant-rate motion are exact.
 use glam::{Quat, Vec3};
 use kinematics::math::angle_between;
-use kinematics::{
-    Clip, ClipFile, ClipOptions, CycleOffset, LoopMode, Pose, PoseVelocity, VelocityFilter,
-    humanoid3d,
-};
+use kinematics::{Clip, ClipFile, ClipOptions, CycleOffset, LoopMode, Pose, PoseVelocity, VelocityFilter, humanoid3d};
 
 use crate::util::{load, motion, synthetic, temp_file};
 
-const ZERO_POSE: &str = "0,0.9,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 0, 1,0,0,0, 1,0,0,0, 0, 1,0,0,0, 0, 1,0,0,0, 1,0,0,0, 0";
+const ZERO_POSE: &str =
+    "0,0.9,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 1,0,0,0, 0, 1,0,0,0, 1,0,0,0, 0, 1,0,0,0, 0, 1,0,0,0, 1,0,0,0, 0";
 
 fn parse_err(name: &str, text: &str) -> String {
     let s = humanoid3d();
@@ -40,8 +38,7 @@ fn every_shipped_clip_loads() {
         "getup_facedown",
         "getup_faceup",
     ] {
-        let c = Clip::load(&motion(name), &s, ClipOptions::default())
-            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let c = Clip::load(&motion(name), &s, ClipOptions::default()).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(c.duration_s() > 0.5, "{name}");
     }
     let (_, walk) = load("walk");
@@ -75,9 +72,7 @@ fn non_finite_value_names_frame_column_and_meaning() {
         &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0.1,{bad}]]}}"#),
     );
     assert!(
-        e.contains("nan.txt")
-            && e.contains("frame 1, column 2 (root position y)")
-            && e.contains("null"),
+        e.contains("nan.txt") && e.contains("frame 1, column 2 (root position y)") && e.contains("null"),
         "{e}"
     );
     let bad = format!("{}\"x\"", &ZERO_POSE[..ZERO_POSE.len() - 1]);
@@ -92,14 +87,10 @@ fn non_finite_value_names_frame_column_and_meaning() {
 fn zero_or_negative_duration_is_rejected() {
     let e = parse_err(
         "dur.txt",
-        &format!(
-            r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#
-        ),
+        &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#),
     );
     assert!(
-        e.contains("dur.txt")
-            && e.contains("frame 1, column 0 (frame duration)")
-            && e.contains("positive"),
+        e.contains("dur.txt") && e.contains("frame 1, column 0 (frame duration)") && e.contains("positive"),
         "{e}"
     );
     let e = parse_err(
@@ -130,10 +121,7 @@ fn unknown_loop_mode_and_empty_frames_are_rejected() {
     );
     assert!(e.contains("frame 0, columns 4..7 (root rotation)"), "{e}");
     let e = parse_err("json.txt", r#"{"Loop":"wrap","Frames":[[0.1,"#);
-    assert!(
-        e.contains("json.txt") && e.contains("not valid JSON"),
-        "{e}"
-    );
+    assert!(e.contains("json.txt") && e.contains("not valid JSON"), "{e}");
 }
 
 #[test]
@@ -151,17 +139,11 @@ fn slerp_midpoint_takes_the_short_arc() {
     let s = humanoid3d();
     let axis = Vec3::new(1.0, 2.0, -0.5).normalize();
     // Store the second rotation with w < 0: the midpoint must still be half of the short arc.
-    let clip = synthetic(
-        &s,
-        &[0.0, 1.0],
-        LoopMode::None,
-        ClipOptions::default(),
-        |t, p| {
-            let q = Quat::from_axis_angle(axis, 0.2 + 1.0 * t as f32);
-            p.joint_rot_local[1] = if t > 0.5 { -q } else { q };
-            p.joint_rot_local[4] = Quat::from_rotation_z(-0.4 - 1.0 * t as f32);
-        },
-    );
+    let clip = synthetic(&s, &[0.0, 1.0], LoopMode::None, ClipOptions::default(), |t, p| {
+        let q = Quat::from_axis_angle(axis, 0.2 + 1.0 * t as f32);
+        p.joint_rot_local[1] = if t > 0.5 { -q } else { q };
+        p.joint_rot_local[4] = Quat::from_rotation_z(-0.4 - 1.0 * t as f32);
+    });
     let mut pose = Pose::identity(s.num_joints());
     clip.sample_pose(0.5, &s, &mut pose);
     assert!(angle_between(pose.joint_rot_local[1], Quat::from_axis_angle(axis, 0.7)) < 1e-5);
@@ -172,20 +154,13 @@ fn slerp_midpoint_takes_the_short_arc() {
 fn non_uniform_frames_interpolate_by_time() {
     let s = humanoid3d();
     let times = [0.0, 0.1, 0.4, 0.5];
-    let clip = synthetic(
-        &s,
-        &times,
-        LoopMode::None,
-        ClipOptions::default(),
-        |t, p| p.root_pos_world_m.x = 2.0 * t as f32,
-    );
+    let clip = synthetic(&s, &times, LoopMode::None, ClipOptions::default(), |t, p| {
+        p.root_pos_world_m.x = 2.0 * t as f32
+    });
     let mut pose = Pose::identity(s.num_joints());
     for t in [0.05, 0.25, 0.39, 0.45] {
         clip.sample_pose(t, &s, &mut pose);
-        assert!(
-            (pose.root_pos_world_m.x - 2.0 * t as f32).abs() < 1e-5,
-            "t {t}"
-        );
+        assert!((pose.root_pos_world_m.x - 2.0 * t as f32).abs() < 1e-5, "t {t}");
     }
 }
 
@@ -193,13 +168,9 @@ fn non_uniform_frames_interpolate_by_time() {
 fn wrap_adds_the_cycle_offset_after_k_cycles() {
     let (s, clip) = load("walk");
     let t_dur = clip.duration_s();
-    let delta = clip.frame_pose(clip.num_frames() - 1).root_pos_world_m
-        - clip.frame_pose(0).root_pos_world_m;
+    let delta = clip.frame_pose(clip.num_frames() - 1).root_pos_world_m - clip.frame_pose(0).root_pos_world_m;
     assert_eq!(clip.cycle_offset_m(), Vec3::new(delta.x, 0.0, delta.z));
-    let (mut p0, mut pk) = (
-        Pose::identity(s.num_joints()),
-        Pose::identity(s.num_joints()),
-    );
+    let (mut p0, mut pk) = (Pose::identity(s.num_joints()), Pose::identity(s.num_joints()));
     for k in [1_i32, 3, 7] {
         let tau = 0.4;
         clip.sample_pose(tau, &s, &mut p0);
@@ -262,10 +233,7 @@ fn constant_rate_clip_has_exact_velocities() {
         let mut vel = PoseVelocity::zero(s.num_joints());
         for t in [0.0, 0.1, 0.2345, 0.5] {
             clip.sample(t, &s, &mut pose, &mut vel);
-            assert!(
-                (vel.root_linvel_world_m_per_s - v).length() < 1e-4,
-                "{filter:?} t {t}"
-            );
+            assert!((vel.root_linvel_world_m_per_s - v).length() < 1e-4, "{filter:?} t {t}");
             assert!(
                 (vel.root_angvel_world_rad_per_s - w_root).length() < 1e-4,
                 "{filter:?} t {t}"

@@ -25,13 +25,8 @@ fn reset_matches_the_reference_and_clears_the_ground() {
         // Spinkick leaves the ground mid-kick, so only penetration is bounded here.
         let lowest = e.sim_state().world.lowest_point_m(&s);
         assert!(lowest >= -1e-4, "lowest point {lowest}");
-        let gap = (e.sim_state().world.lowest_point_m(&s)
-            - e.reference_state().world.lowest_point_m(&s))
-        .abs();
-        assert!(
-            gap < 1e-5,
-            "simulation and reference differ at reset by {gap} m"
-        );
+        let gap = (e.sim_state().world.lowest_point_m(&s) - e.reference_state().world.lowest_point_m(&s)).abs();
+        assert!(gap < 1e-5, "simulation and reference differ at reset by {gap} m");
         let root = e.sim_state().pose.root_pos_world_m;
         assert!(root.x.abs() < 1e-6 && root.z.abs() < 1e-6);
         assert!(obs.iter().all(|v| v.is_finite()));
@@ -42,10 +37,7 @@ fn reset_matches_the_reference_and_clears_the_ground() {
     for _ in 0..10 {
         e.reset(&mut obs);
         let lowest = e.sim_state().world.lowest_point_m(&s);
-        assert!(
-            (-1e-4..0.03).contains(&lowest),
-            "walk lowest point {lowest}"
-        );
+        assert!((-1e-4..0.03).contains(&lowest), "walk lowest point {lowest}");
     }
 }
 
@@ -99,12 +91,7 @@ fn first_steps_of_replay_score_a_high_reward() {
     let mut target = clip.frame_pose(0).clone();
     clip.sample_pose(e.reference_time_s() + 1.0 / 30.0, &s, &mut target);
     let r = e.step_with_targets(&target.joint_rot_local, &mut obs);
-    assert!(
-        r.reward > 0.7,
-        "first replay step reward {} ({:?})",
-        r.reward,
-        r.terms
-    );
+    assert!(r.reward > 0.7, "first replay step reward {} ({:?})", r.reward, r.terms);
 }
 
 #[test]
@@ -115,17 +102,11 @@ fn bad_actions_are_rejected_and_huge_ones_clamped() {
     let mut a = vec![0.0_f32; e.action_len()];
     a[12] = f32::NAN;
     let err = e.step(&a, &mut obs).unwrap_err();
-    assert!(
-        matches!(err, ActionError::NonFinite { index: 12, .. }),
-        "{err}"
-    );
+    assert!(matches!(err, ActionError::NonFinite { index: 12, .. }), "{err}");
     assert!(err.to_string().contains("right_knee angle"), "{err}");
     assert!(matches!(
         e.step(&a[..5], &mut obs),
-        Err(ActionError::Length {
-            found: 5,
-            expected: 36
-        })
+        Err(ActionError::Length { found: 5, expected: 36 })
     ));
     a[12] = 1e30;
     a[0] = -1e30;
@@ -147,9 +128,7 @@ fn time_limit_is_its_own_outcome() {
     let mut obs = vec![0.0; e.observation_len()];
     e.reset(&mut obs);
     let a = vec![0.0_f32; e.action_len()];
-    let outcomes: Vec<StepOutcome> = (0..6)
-        .map(|_| e.step(&a, &mut obs).unwrap().outcome)
-        .collect();
+    let outcomes: Vec<StepOutcome> = (0..6).map(|_| e.step(&a, &mut obs).unwrap().outcome).collect();
     assert_eq!(outcomes[..5], [StepOutcome::Running; 5]);
     assert_eq!(outcomes[5], StepOutcome::TimeLimit);
     assert_eq!(e.counts().time_limit, 1);
@@ -199,19 +178,9 @@ fn zero_action_falls_and_scores_zero() {
 
 fn rollout(num_envs: usize, threads: usize, seed: u64) -> (Vec<f32>, Vec<f32>) {
     let (s, clip) = load("spinkick");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut v = VecEnv::new(
-            Arc::new(s),
-            Arc::new(clip),
-            &EnvConfig::default(),
-            num_envs,
-            seed,
-        )
-        .unwrap();
+        let mut v = VecEnv::new(Arc::new(s), Arc::new(clip), &EnvConfig::default(), num_envs, seed).unwrap();
         let mut rewards = Vec::new();
         let mut actions = vec![0.0_f32; num_envs * v.action_len()];
         for step in 0..40 {
@@ -230,18 +199,9 @@ fn same_seed_is_bit_identical_whatever_the_thread_count() {
     let (obs1, r1) = rollout(6, 1, 5);
     let (obs2, r2) = rollout(6, 2, 5);
     let (obs3, r3) = rollout(6, 2, 5);
-    assert!(
-        obs1.iter()
-            .zip(&obs2)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
-    );
+    assert!(obs1.iter().zip(&obs2).all(|(a, b)| a.to_bits() == b.to_bits()));
     assert!(r1.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits()));
-    assert!(
-        obs2.iter()
-            .zip(&obs3)
-            .all(|(a, b)| a.to_bits() == b.to_bits())
-            && r2 == r3
-    );
+    assert!(obs2.iter().zip(&obs3).all(|(a, b)| a.to_bits() == b.to_bits()) && r2 == r3);
     let (obs4, _) = rollout(6, 2, 6);
     assert_ne!(obs1, obs4, "another seed gives other starts");
 }
@@ -259,8 +219,5 @@ fn vec_env_rejects_bad_batches() {
     ));
     let mut a = vec![0.0; 108];
     a[40] = f32::INFINITY;
-    assert!(matches!(
-        v.step(&a),
-        Err(VecEnvError::Action { env: 1, .. })
-    ));
+    assert!(matches!(v.step(&a), Err(VecEnvError::Action { env: 1, .. })));
 }

@@ -29,16 +29,9 @@ fn pendulum_reversed_in_time_has_equal_lp_but_separated_lm() {
         config.motion.window_s = 0.25;
         config.motion.operator = operator;
         // Cross products are in m² and smaller than displacements: that operator needs a larger k_m.
-        config.motion.scale = if operator == Operator::Cross {
-            200.0
-        } else {
-            10.0
-        };
+        config.motion.scale = if operator == Operator::Cross { 200.0 } else { 10.0 };
         let reward = ImitationReward::new(&s, config).unwrap();
-        let (mut ha, mut hb) = (
-            reward.motion_history(1.0 / 30.0),
-            reward.motion_history(1.0 / 30.0),
-        );
+        let (mut ha, mut hb) = (reward.motion_history(1.0 / 30.0), reward.motion_history(1.0 / 30.0));
         let mut at_cross = None;
         for i in 0..=30 {
             let t = f64::from(i) / 30.0;
@@ -58,27 +51,16 @@ fn pendulum_reversed_in_time_has_equal_lp_but_separated_lm() {
         }
         let ((lp_a, lp_b), ra, rb) = at_cross.unwrap();
         // Same positions at the crossing: L_P is zero for both, and so is every positional term.
-        assert!(
-            lp_a < 1e-5 && lp_b < 1e-5,
-            "{operator:?}: L_P {lp_a} {lp_b}"
-        );
+        assert!(lp_a < 1e-5 && lp_b < 1e-5, "{operator:?}: L_P {lp_a} {lp_b}");
         assert!(rb.pose > 0.99999 && rb.end_effector > 0.99999);
         // The motion term sees the direction: A matches, B is far off.
         let (lm_a, lm_b) = (ra.errors.motion.unwrap().l_m, rb.errors.motion.unwrap().l_m);
         assert!(lm_a < 1e-5, "{operator:?}: L_M(A) {lm_a}");
         // The hand moves ~0.5 m along the arc in T = 0.25 s; reversed, the displacement flips.
-        let floor = if operator == Operator::Displacement {
-            0.5
-        } else {
-            0.1
-        };
+        let floor = if operator == Operator::Displacement { 0.5 } else { 0.1 };
         assert!(lm_b > floor, "{operator:?}: L_M(B) {lm_b}");
         assert_eq!(ra.motion, Some(1.0));
-        assert!(
-            rb.motion.unwrap() < 0.8,
-            "{operator:?}: r_m(B) {:?}",
-            rb.motion
-        );
+        assert!(rb.motion.unwrap() < 0.8, "{operator:?}: r_m(B) {:?}", rb.motion);
     }
 }
 
@@ -128,9 +110,7 @@ fn batch_matches_one_by_one_evaluation() {
     let mut batch = RewardBatch::new(&s, &reward, n, 1.0 / 30.0);
     let mut singles: Vec<_> = (0..n).map(|_| reward.motion_history(1.0 / 30.0)).collect();
     for step in 0..20 {
-        let times: Vec<f64> = (0..n)
-            .map(|i| f64::from(step) / 30.0 + 0.1 * i as f64)
-            .collect();
+        let times: Vec<f64> = (0..n).map(|i| f64::from(step) / 30.0 + 0.1 * i as f64).collect();
         for ((sim, reference), &t) in batch.sims.iter_mut().zip(batch.refs.iter_mut()).zip(&times) {
             clip.sample(t + 0.05, &s, &mut sim.pose, &mut sim.velocity);
             clip.sample(t, &s, &mut reference.pose, &mut reference.velocity);
@@ -143,12 +123,7 @@ fn batch_matches_one_by_one_evaluation() {
             assert_eq!(r, batch.terms[i]);
         }
     }
-    assert!(
-        batch
-            .terms
-            .iter()
-            .all(|t| t.motion.is_some() && t.total < 1.0)
-    );
+    assert!(batch.terms.iter().all(|t| t.motion.is_some() && t.total < 1.0));
 }
 
 #[test]

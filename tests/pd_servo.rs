@@ -43,12 +43,7 @@ fn joint_errors(s: &Skeleton, sim: &kinematics::Pose, target: &[Quat]) -> Vec<(S
         .iter()
         .enumerate()
         .filter(|(_, j)| j.kind.is_actuated())
-        .map(|(i, j)| {
-            (
-                j.name.clone(),
-                angle_between(sim.joint_rot_local[i], target[i]),
-            )
-        })
+        .map(|(i, j)| (j.name.clone(), angle_between(sim.joint_rot_local[i], target[i])))
         .collect()
 }
 
@@ -65,11 +60,10 @@ fn held_character_settles_on_a_walk_frame_within_3_degrees_in_half_a_second() {
         env.step_with_targets(&frame.joint_rot_local, &mut obs);
     }
     let errors = joint_errors(&s, &env.sim_state().pose, &frame.joint_rot_local);
-    let worst =
-        errors.iter().cloned().fold(
-            (String::new(), 0.0_f32),
-            |a, b| if b.1 > a.1 { b } else { a },
-        );
+    let worst = errors
+        .iter()
+        .cloned()
+        .fold((String::new(), 0.0_f32), |a, b| if b.1 > a.1 { b } else { a });
     eprintln!(
         "settle after 0.5 s: worst {} {:.2}°, all {:?}",
         worst.0,
@@ -125,11 +119,7 @@ fn held_character_tracks_walk_and_spinkick() {
         kick_mean.to_degrees(),
         kick_max.to_degrees()
     );
-    assert!(
-        walk_mean.to_degrees() < 6.5,
-        "walk mean {:.2}°",
-        walk_mean.to_degrees()
-    );
+    assert!(walk_mean.to_degrees() < 6.5, "walk mean {:.2}°", walk_mean.to_degrees());
     assert!(
         kick_mean.to_degrees() < 20.0,
         "spinkick mean {:.2}°",
@@ -224,12 +214,6 @@ fn passive_ragdoll_comes_to_rest_without_exploding() {
     // shows tens of m/s. Light hands whip round, but not at hundreds of rad/s.
     assert!(max_speed < 8.0, "ragdoll body reached {max_speed} m/s");
     assert!(max_spin < 50.0, "ragdoll body spun at {max_spin} rad/s");
-    assert!(
-        final_speed < 0.1,
-        "ragdoll still moving at {final_speed} m/s after 5 s"
-    );
-    assert!(
-        com_y > 0.0 && com_y < 0.4,
-        "COM at {com_y} m: lying on the ground"
-    );
+    assert!(final_speed < 0.1, "ragdoll still moving at {final_speed} m/s after 5 s");
+    assert!(com_y > 0.0 && com_y < 0.4, "COM at {com_y} m: lying on the ground");
 }

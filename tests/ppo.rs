@@ -43,14 +43,8 @@ impl PointEnv {
     }
 
     fn reset(&mut self, i: usize) {
-        self.pos[i] = [
-            self.rng.random_range(-1.0..1.0),
-            self.rng.random_range(-1.0..1.0),
-        ];
-        self.target[i] = [
-            self.rng.random_range(-1.0..1.0),
-            self.rng.random_range(-1.0..1.0),
-        ];
+        self.pos[i] = [self.rng.random_range(-1.0..1.0), self.rng.random_range(-1.0..1.0)];
+        self.target[i] = [self.rng.random_range(-1.0..1.0), self.rng.random_range(-1.0..1.0)];
         self.steps[i] = 0;
         self.episode_return[i] = 0.0;
         self.write_obs(i);
@@ -97,8 +91,7 @@ impl VecEnvironment for PointEnv {
                 self.pos[i][k] += 0.1 * actions[i * 2 + k].clamp(-1.0, 1.0);
             }
             self.steps[i] += 1;
-            let d2 = (self.pos[i][0] - self.target[i][0]).powi(2)
-                + (self.pos[i][1] - self.target[i][1]).powi(2);
+            let d2 = (self.pos[i][0] - self.target[i][0]).powi(2) + (self.pos[i][1] - self.target[i][1]).powi(2);
             self.rewards[i] = (-4.0 * d2).exp();
             self.episode_return[i] += self.rewards[i];
             self.write_obs(i);
@@ -162,16 +155,145 @@ fn ppo_learns_to_reach_a_point() {
         first.get_or_insert(stats.mean_reward);
         last = stats.mean_reward;
     }
-    eprintln!(
-        "point reaching: mean reward per step {:.3} → {last:.3}",
-        first.unwrap()
+    eprintln!("point reaching: mean reward per step {:.3} → {last:.3}", first.unwrap());
+    assert!(first.unwrap() < 0.5, "the task is not trivially solved at the start");
+    assert!(last > 0.75, "mean reward per step after 60k samples: {last}");
+}
+
+/// Every parameter value of a module, in visiting order, as bits (records also carry random ids).
+fn values<M: burn::module::Module>(m: &M) -> Vec<u32> {
+    struct Collect(Vec<u32>);
+    impl burn::module::ModuleVisitor for Collect {
+        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<burn::tensor::Tensor<D>>) {
+            let data = p.val().into_data();
+            self.0
+                .extend(data.as_slice::<f32>().unwrap().iter().map(|x| x.to_bits()));
+        }
+    }
+    let mut c = Collect(Vec::new());
+    m.visit(&mut c);
+    c.0
+}
+
+fn params(trainer: &ppo::train::Trainer<PointEnv>) -> (Vec<u32>, Vec<u32>) {
+    (values(&trainer.actor), values(&trainer.critic))
+}
+
+fn small() -> PpoConfig {
+    PpoConfig {
+        num_envs: 4,
+        num_steps: 32,
+        minibatch_size: 64,
+        ..point_config()
+    }
+}
+
+#[test]
+fn save_kill_resume_gives_the_same_parameters_as_running_straight_through() {
+    let dir = std::env::temp_dir().join(format!("mimic-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("checkpoint.mimic");
+
+    let mut straight = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    for _ in 0..4 {
+        straight.iteration().unwrap();
+    }
+
+    let mut first = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    for _ in 0..2 {
+        first.iteration().unwrap();
+    }
+    ppo::checkpoint::save(&first, &ckpt).unwrap();
+    drop(first); // "killed"
+    // A new process builds the environments from the checkpoint's config (same seed), then restores.
+    let mut resumed = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    ppo::checkpoint::restore(&mut resumed, &ckpt).unwrap();
+    assert_eq!(resumed.samples, 2 * 4 * 32);
+    for _ in 0..2 {
+        resumed.iteration().unwrap();
+    }
+    assert_eq!(resumed.iteration, straight.iteration);
+    assert_eq!(resumed.normalizer, straight.normalizer);
+    let (a, b) = (params(&straight), params(&resumed));
+    assert!(a.0 == b.0 && a.1 == b.1, "parameters differ after resume");
+    // And a run with another seed does differ, so the comparison can fail.
+    let mut other = ppo::train::Trainer::new(PpoConfig { seed: 2, ..small() }, PointEnv::new(4, 9));
+    for _ in 0..4 {
+        other.iteration().unwrap();
+    }
+    assert_ne!(params(&other).0, a.0);
+}
+
+#[test]
+fn corrupted_or_truncated_checkpoints_give_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("mimic-corrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("checkpoint.mimic");
+    let mut t = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    t.iteration().unwrap();
+    ppo::checkpoint::save(&t, &ckpt).unwrap();
+    let good = std::fs::read(&ckpt).unwrap();
+    assert!(
+        !dir.join("checkpoint.tmp").exists(),
+        "the temporary file is renamed away"
+    );
+
+    let truncated = dir.join("truncated.mimic");
+    std::fs::write(&truncated, &good[..good.len() / 2]).unwrap();
+    let e = ppo::checkpoint::restore(&mut t, &truncated).unwrap_err().to_string();
+    assert!(
+        e.contains("truncated.mimic") && e.contains("not a valid mimic checkpoint"),
+        "{e}"
+    );
+
+    let mut flipped = good.clone();
+    let last = flipped.len() - 10;
+    flipped[last] ^= 0x55;
+    let altered = dir.join("altered.mimic");
+    std::fs::write(&altered, &flipped).unwrap();
+    let e = ppo::checkpoint::restore(&mut t, &altered).unwrap_err().to_string();
+    assert!(e.contains("checksum"), "{e}");
+
+    let junk = dir.join("junk.mimic");
+    std::fs::write(&junk, b"hello").unwrap();
+    let e = ppo::checkpoint::restore(&mut t, &junk).unwrap_err().to_string();
+    assert!(e.contains("MIMIC-CHECKPOINT"), "{e}");
+
+    let missing = ppo::checkpoint::restore(&mut t, &dir.join("nope.mimic"))
+        .unwrap_err()
+        .to_string();
+    assert!(missing.contains("nope.mimic"), "{missing}");
+
+    // A checkpoint of a different network does not load into this one.
+    let mut wide = ppo::train::Trainer::new(
+        PpoConfig {
+            hidden: vec![32],
+            ..small()
+        },
+        PointEnv::new(4, 9),
+    );
+    let e = ppo::checkpoint::restore(&mut wide, &ckpt).unwrap_err().to_string();
+    assert!(e.contains("does not match"), "{e}");
+}
+
+#[test]
+fn unknown_clip_names_list_the_shipped_clips() {
+    let e = ppo::run::resolve_clip("moonwalk").unwrap_err().to_string();
+    assert!(
+        e.contains("moonwalk") && e.contains("spinkick") && e.contains("walk"),
+        "{e}"
     );
     assert!(
-        first.unwrap() < 0.5,
-        "the task is not trivially solved at the start"
+        ppo::run::resolve_clip("spinkick")
+            .unwrap()
+            .ends_with("humanoid3d_spinkick.txt")
     );
-    assert!(
-        last > 0.75,
-        "mean reward per step after 60k samples: {last}"
-    );
+}
+
+#[test]
+fn curriculum_follows_deepmimic_schedule() {
+    use ppo::run::curriculum_time_limit_s as lim;
+    assert!((lim(0, 32_000_000, 20.0) - 0.5).abs() < 1e-9);
+    assert!((lim(20_000_000, 32_000_000, 20.0) - 3.48).abs() < 0.01);
+    assert!((lim(40_000_000, 32_000_000, 20.0) - 20.0).abs() < 1e-9);
 }

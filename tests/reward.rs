@@ -21,8 +21,7 @@ fn all_terms(t: &RewardTerms) -> [f32; 6] {
 fn identical_states_give_every_term_one() {
     let (s, clip) = load("spinkick");
     for preset in [Preset::DeepMimic2018Code, Preset::Paper] {
-        let reward =
-            ImitationReward::new(&s, RewardConfig::preset(preset).with_motion(true)).unwrap();
+        let reward = ImitationReward::new(&s, RewardConfig::preset(preset).with_motion(true)).unwrap();
         let mut history = reward.motion_history(1.0 / 30.0);
         let mut last = RewardTerms::default();
         for i in 0..30 {
@@ -53,11 +52,7 @@ fn one_joint_rotated_by_theta_gives_the_predicted_pose_term() {
         sim.update_world();
         let r = reward.evaluate(&sim, &reference, None);
         let expect = (-2.0 * w[joint] * theta * theta).exp();
-        assert!(
-            (r.pose - expect).abs() < 1e-5,
-            "joint {joint}: {} vs {expect}",
-            r.pose
-        );
+        assert!((r.pose - expect).abs() < 1e-5, "joint {joint}: {} vs {expect}", r.pose);
         let r = paper.evaluate(&sim, &reference, None);
         assert!((r.pose - (-2.0 * theta * theta).exp()).abs() < 1e-5);
     }
@@ -114,8 +109,7 @@ fn rotating_or_translating_both_characters_changes_no_term() {
     let (s, clip) = load("spinkick");
     let (_, other) = load("walk");
     for preset in [Preset::DeepMimic2018Code, Preset::Paper] {
-        let reward =
-            ImitationReward::new(&s, RewardConfig::preset(preset).with_motion(true)).unwrap();
+        let reward = ImitationReward::new(&s, RewardConfig::preset(preset).with_motion(true)).unwrap();
         for (q, shift) in [
             (yaw(1.3), Vec3::ZERO),
             (Quat::IDENTITY, Vec3::new(3.0, 0.2, -7.0)),
@@ -129,12 +123,7 @@ fn rotating_or_translating_both_characters_changes_no_term() {
                 let reference = at(&clip, &s, t);
                 let r0 = reward.step(&mut h0, t, &sim, &reference).unwrap();
                 let r1 = reward
-                    .step(
-                        &mut h1,
-                        t,
-                        &transform(&sim, q, shift),
-                        &transform(&reference, q, shift),
-                    )
+                    .step(&mut h1, t, &transform(&sim, q, shift), &transform(&reference, q, shift))
                     .unwrap();
                 for (a, b) in all_terms(&r0).iter().zip(all_terms(&r1)) {
                     assert!((a - b).abs() < 2e-4, "{preset:?} t {t}: {r0:?} vs {r1:?}");
@@ -185,8 +174,7 @@ fn weights_are_the_code_and_the_paper() {
     let (s, clip) = load("walk");
     let reward = ImitationReward::new(&s, RewardConfig::default()).unwrap();
     let r = reward.evaluate(&at(&clip, &s, 0.1), &at(&clip, &s, 0.4), None);
-    let expect =
-        0.5 * r.pose + 0.05 * r.velocity + 0.15 * r.end_effector + 0.2 * r.root + 0.1 * r.com;
+    let expect = 0.5 * r.pose + 0.05 * r.velocity + 0.15 * r.end_effector + 0.2 * r.root + 0.1 * r.com;
     assert!((r.total - expect).abs() < 1e-6 && r.total < 0.9 && r.total > 0.0);
 }
 

@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::Deserialize;
 
-use crate::skeleton::{
-    AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError,
-};
+use crate::skeleton::{AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError};
 
 /// A character or controller file that cannot be used.
 #[derive(Debug, thiserror::Error)]
@@ -185,11 +183,10 @@ fn read(path: &Path) -> Result<String, CharacterFileError> {
 pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterFileError> {
     let path = files.character;
     let text = read(path)?;
-    let json: CharacterJson =
-        serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
-            path: path.to_owned(),
-            source,
-        })?;
+    let json: CharacterJson = serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
+        path: path.to_owned(),
+        source,
+    })?;
     let field = |item, index, name: &str, field, message: String| CharacterFileError::Field {
         path: path.to_owned(),
         item,
@@ -372,11 +369,10 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
 
     if let Some(ctrl) = files.controller {
         let text = read(ctrl)?;
-        let json: ControllerJson =
-            serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
-                path: ctrl.to_owned(),
-                source,
-            })?;
+        let json: ControllerJson = serde_json::from_str(&text).map_err(|source| CharacterFileError::Json {
+            path: ctrl.to_owned(),
+            source,
+        })?;
         for (i, pd) in json.pd_controllers.iter().enumerate() {
             let bad = |f, m: String| CharacterFileError::Field {
                 path: ctrl.to_owned(),
@@ -386,10 +382,7 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
                 field: f,
                 message: m,
             };
-            let Some(joint) = usize::try_from(pd.id)
-                .ok()
-                .and_then(|id| joints.get_mut(id))
-            else {
+            let Some(joint) = usize::try_from(pd.id).ok().and_then(|id| joints.get_mut(id)) else {
                 return Err(bad(
                     "ID",
                     format!(
@@ -400,18 +393,12 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
                 ));
             };
             if joint.name != pd.name {
-                return Err(bad(
-                    "Name",
-                    format!("joint {} is called {:?}", pd.id, joint.name),
-                ));
+                return Err(bad("Name", format!("joint {} is called {:?}", pd.id, joint.name)));
             }
             if !(pd.kp.is_finite() && pd.kp >= 0.0 && pd.kd.is_finite() && pd.kd >= 0.0) {
                 return Err(bad(
                     "Kp/Kd",
-                    format!(
-                        "expected finite non-negative gains, found {} / {}",
-                        pd.kp, pd.kd
-                    ),
+                    format!("expected finite non-negative gains, found {} / {}", pd.kp, pd.kd),
                 ));
             }
             joint.gains = PdGains {
@@ -422,11 +409,9 @@ pub fn load_character(files: &CharacterFiles<'_>) -> Result<Skeleton, CharacterF
     }
 
     let skeleton = Skeleton { joints, bodies };
-    skeleton
-        .validate()
-        .map_err(|source| CharacterFileError::Skeleton {
-            path: path.to_owned(),
-            source,
-        })?;
+    skeleton.validate().map_err(|source| CharacterFileError::Skeleton {
+        path: path.to_owned(),
+        source,
+    })?;
     Ok(skeleton)
 }

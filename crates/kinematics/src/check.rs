@@ -119,10 +119,7 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
             if (norm - 1.0).abs() > 1e-3 {
                 non_unit += 1;
             }
-            if worst
-                .as_ref()
-                .is_none_or(|w| (norm - 1.0).abs() > (w.norm - 1.0).abs())
-            {
+            if worst.as_ref().is_none_or(|w| (norm - 1.0).abs() > (w.norm - 1.0).abs()) {
                 worst = Some(WorstQuaternion {
                     frame: f,
                     column: c,
@@ -155,10 +152,7 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
     let heading_drift = wrap_pi(h1 - h0);
     // Root tilt gap with the heading drift taken out, then every joint.
     let unyawed = crate::math::heading_rotation(-heading_drift) * last.root_rot_world;
-    let mut gap = (
-        angle_between(first.root_rot_world, unyawed),
-        "root".to_owned(),
-    );
+    let mut gap = (angle_between(first.root_rot_world, unyawed), "root".to_owned());
     for (j, joint) in skeleton.joints.iter().enumerate() {
         if joint.kind.is_actuated() {
             let g = angle_between(first.joint_rot_local[j], last.joint_rot_local[j]);
@@ -175,9 +169,7 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
             .iter()
             .enumerate()
             .filter(|(_, j)| j.kind != JointKind::Fixed && j.kind != JointKind::Root)
-            .map(|(i, _)| {
-                (a.joint_angvel_local_rad_per_s[i] - b.joint_angvel_local_rad_per_s[i]).length()
-            })
+            .map(|(i, _)| (a.joint_angvel_local_rad_per_s[i] - b.joint_angvel_local_rad_per_s[i]).length())
             .fold(0.0_f32, f32::max)
     };
     // Frame n-1 copies n-2's velocity; compare the last real difference with the first.
@@ -185,8 +177,7 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
     let inner_jump = (0..n.saturating_sub(2))
         .map(|i| jump(clip.frame_velocity(i), clip.frame_velocity(i + 1)))
         .fold(0.0_f32, f32::max);
-    let smooth =
-        gap.0 < 0.1 && height_gap.abs() < 0.02 && loop_jump <= inner_jump.max(1e-3) * 1.0001;
+    let smooth = gap.0 < 0.1 && height_gap.abs() < 0.02 && loop_jump <= inner_jump.max(1e-3) * 1.0001;
 
     let mut warnings = Vec::new();
     if !irregular_frames.is_empty() {
@@ -201,11 +192,16 @@ pub fn check_clip(file: &ClipFile, skeleton: &Skeleton) -> ClipReport {
         ));
     }
     if below > 0 {
-        warnings.push(format!("{below} frame(s) put a body more than 1 mm into the ground (lowest {:.4} m at frame {low_frame})", low));
+        warnings.push(format!(
+            "{below} frame(s) put a body more than 1 mm into the ground (lowest {:.4} m at frame {low_frame})",
+            low
+        ));
     }
     if file.loop_mode == LoopMode::Wrap {
         if heading_drift.abs() > 0.05 {
-            warnings.push(format!("heading drifts {heading_drift:.3} rad per cycle; the reference snaps back at each wrap"));
+            warnings.push(format!(
+                "heading drifts {heading_drift:.3} rad per cycle; the reference snaps back at each wrap"
+            ));
         }
         if height_gap.abs() > 0.01 {
             warnings.push(format!("root height differs by {height_gap:.3} m between last and first frame (zeroed in the cycle offset by default)"));
@@ -287,16 +283,8 @@ impl ClipReport {
             self.lowest_point_m.0, self.lowest_point_m.1, self.frames_below_ground
         );
         let d = self.root_drift_per_cycle_m;
-        let _ = writeln!(
-            s,
-            "  root drift / cycle   ({:.3}, {:.3}, {:.3}) m",
-            d[0], d[1], d[2]
-        );
-        let _ = writeln!(
-            s,
-            "  heading drift / cycle {:.4} rad",
-            self.heading_drift_per_cycle_rad
-        );
+        let _ = writeln!(s, "  root drift / cycle   ({:.3}, {:.3}, {:.3}) m", d[0], d[1], d[2]);
+        let _ = writeln!(s, "  heading drift / cycle {:.4} rad", self.heading_drift_per_cycle_rad);
         let _ = writeln!(
             s,
             "  loop closure         pose gap {:.4} rad ({}), height gap {:.4} m, velocity jump {:.2} rad/s (inner max {:.2})",
@@ -310,11 +298,7 @@ impl ClipReport {
             let _ = writeln!(
                 s,
                 "  loop closes smoothly {}",
-                if self.loop_closes_smoothly {
-                    "yes"
-                } else {
-                    "no"
-                }
+                if self.loop_closes_smoothly { "yes" } else { "no" }
             );
         }
         if self.warnings.is_empty() {

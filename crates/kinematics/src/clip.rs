@@ -97,16 +97,8 @@ pub struct ClipTime {
 
 impl Clip {
     /// Reads a clip file for `skeleton`.
-    pub fn load(
-        path: &Path,
-        skeleton: &Skeleton,
-        options: ClipOptions,
-    ) -> Result<Self, ClipFileError> {
-        Ok(Self::from_file(
-            &ClipFile::read(path, skeleton)?,
-            skeleton,
-            options,
-        ))
+    pub fn load(path: &Path, skeleton: &Skeleton, options: ClipOptions) -> Result<Self, ClipFileError> {
+        Ok(Self::from_file(&ClipFile::read(path, skeleton)?, skeleton, options))
     }
 
     /// Builds a clip from a parsed file (which has already been validated for this skeleton).
@@ -125,11 +117,7 @@ impl Clip {
         let name = file
             .path
             .file_stem()
-            .map(|s| {
-                s.to_string_lossy()
-                    .trim_start_matches("humanoid3d_")
-                    .to_owned()
-            })
+            .map(|s| s.to_string_lossy().trim_start_matches("humanoid3d_").to_owned())
             .unwrap_or_default();
         Self::from_frames(
             name,
@@ -163,23 +151,17 @@ impl Clip {
         );
         let t0 = times_s[0];
         times_s.iter_mut().for_each(|t| *t -= t0);
-        assert!(
-            times_s.windows(2).all(|w| w[1] > w[0]),
-            "frame times must increase"
-        );
+        assert!(times_s.windows(2).all(|w| w[1] > w[0]), "frame times must increase");
         let mut velocities = frame_velocities(skeleton, &times_s, &poses);
         let cutoff = match options.velocity_filter {
-            VelocityFilter::DeepMimic => {
-                Some(file_cutoff_hz.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ))
-            }
+            VelocityFilter::DeepMimic => Some(file_cutoff_hz.unwrap_or(DEFAULT_VEL_FILTER_CUTOFF_HZ)),
             VelocityFilter::Off => None,
             VelocityFilter::CutoffHz(hz) => Some(hz),
         };
         if let Some(hz) = cutoff {
             filter_velocities(&mut velocities, times_s[1] - times_s[0], hz);
         }
-        let mut cycle_offset_m =
-            poses[poses.len() - 1].root_pos_world_m - poses[0].root_pos_world_m;
+        let mut cycle_offset_m = poses[poses.len() - 1].root_pos_world_m - poses[0].root_pos_world_m;
         if options.cycle_offset == CycleOffset::Horizontal {
             cycle_offset_m.y = 0.0;
         }
@@ -291,13 +273,7 @@ impl Clip {
     }
 
     /// Samples pose and velocity at `t_s` (allocation-free).
-    pub fn sample(
-        &self,
-        t_s: f64,
-        skeleton: &Skeleton,
-        pose: &mut Pose,
-        velocity: &mut PoseVelocity,
-    ) {
+    pub fn sample(&self, t_s: f64, skeleton: &Skeleton, pose: &mut Pose, velocity: &mut PoseVelocity) {
         let at = self.locate(t_s);
         self.pose_at(&at, skeleton, pose);
         if at.clamped {
@@ -306,12 +282,8 @@ impl Clip {
         }
         let (a, b) = (&self.velocities[at.frame], &self.velocities[at.frame + 1]);
         let u = at.u;
-        velocity.root_linvel_world_m_per_s = a
-            .root_linvel_world_m_per_s
-            .lerp(b.root_linvel_world_m_per_s, u);
-        velocity.root_angvel_world_rad_per_s = a
-            .root_angvel_world_rad_per_s
-            .lerp(b.root_angvel_world_rad_per_s, u);
+        velocity.root_linvel_world_m_per_s = a.root_linvel_world_m_per_s.lerp(b.root_linvel_world_m_per_s, u);
+        velocity.root_angvel_world_rad_per_s = a.root_angvel_world_rad_per_s.lerp(b.root_angvel_world_rad_per_s, u);
         for ((out, va), vb) in velocity
             .joint_angvel_local_rad_per_s
             .iter_mut()

@@ -85,9 +85,7 @@ pub enum ClipFileError {
         found: String,
     },
     /// A value that is not a finite number.
-    #[error(
-        "{path}: frame {frame}, column {column} ({meaning}): expected a finite number, found {found}"
-    )]
+    #[error("{path}: frame {frame}, column {column} ({meaning}): expected a finite number, found {found}")]
     NotFinite {
         /// The file.
         path: PathBuf,
@@ -101,9 +99,7 @@ pub enum ClipFileError {
         found: String,
     },
     /// A frame duration that is zero or negative (every frame but the last must move time forward).
-    #[error(
-        "{path}: frame {frame}, column 0 (frame duration): expected a positive duration in seconds, found {found}"
-    )]
+    #[error("{path}: frame {frame}, column 0 (frame duration): expected a positive duration in seconds, found {found}")]
     Duration {
         /// The file.
         path: PathBuf,
@@ -194,8 +190,7 @@ impl ClipFile {
     /// Parses clip JSON; `path` is only used in errors.
     pub fn parse(text: &str, path: &Path, skeleton: &Skeleton) -> Result<Self, ClipFileError> {
         let p = || path.to_owned();
-        let root: Value = serde_json::from_str(text)
-            .map_err(|source| ClipFileError::Json { path: p(), source })?;
+        let root: Value = serde_json::from_str(text).map_err(|source| ClipFileError::Json { path: p(), source })?;
         let Value::Object(map) = root else {
             return Err(ClipFileError::Key {
                 path: p(),
@@ -204,15 +199,7 @@ impl ClipFile {
             });
         };
         for key in map.keys() {
-            if ![
-                "Loop",
-                "Frames",
-                "VelFilterCutoff",
-                "RightJoints",
-                "LeftJoints",
-            ]
-            .contains(&key.as_str())
-            {
+            if !["Loop", "Frames", "VelFilterCutoff", "RightJoints", "LeftJoints"].contains(&key.as_str()) {
                 return Err(ClipFileError::Key {
                     path: p(),
                     key: key.clone(),

@@ -219,9 +219,7 @@ impl WorldPose {
             .bodies
             .iter()
             .enumerate()
-            .map(|(j, b)| {
-                self.body_pos_world_m[j].y - b.shape.support_below(self.joint_rot_world[j])
-            })
+            .map(|(j, b)| self.body_pos_world_m[j].y - b.shape.support_below(self.joint_rot_world[j]))
             .fold(f32::INFINITY, f32::min)
     }
 }

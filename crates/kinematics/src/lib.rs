@@ -45,6 +45,4 @@ pub use clip_file::{ClipFile, ClipFileError, LoopMode};
 pub use fk::{CharacterState, WorldPose};
 pub use humanoid3d::humanoid3d;
 pub use pose::{Pose, PoseVelocity};
-pub use skeleton::{
-    AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError,
-};
+pub use skeleton::{AxisLimit, Body, Joint, JointId, JointKind, PdGains, Shape, Skeleton, SkeletonError};

@@ -91,9 +91,7 @@ pub fn angle_between(a: Quat, b: Quat) -> f32 {
 #[must_use]
 pub fn angle_between_squared(a: Quat, b: Quat) -> f32 {
     let w = a.dot(b).abs();
-    let v = (a.length_squared() * b.length_squared() - w * w)
-        .max(0.0)
-        .sqrt();
+    let v = (a.length_squared() * b.length_squared() - w * w).max(0.0).sqrt();
     let theta = 2.0 * atan2_first_quadrant(v, w);
     theta * theta
 }
@@ -244,8 +242,7 @@ mod tests {
         for i in 0..2000 {
             let t = i as f32 * 0.0017;
             let a = Quat::from_scaled_axis(Vec3::new(t.sin(), 0.3 * t, t.cos()) * 0.9);
-            let b =
-                a * Quat::from_axis_angle(Vec3::new(0.2, -1.0, 0.5).normalize(), t.powi(3) % 3.1);
+            let b = a * Quat::from_axis_angle(Vec3::new(0.2, -1.0, 0.5).normalize(), t.powi(3) % 3.1);
             let exact = angle_between(a, b);
             worst = worst.max((angle_between_squared(a, b) - exact * exact).abs());
         }
@@ -271,9 +268,7 @@ mod tests {
     fn heading_rotation_without_trig_matches_the_angle() {
         for a in [-3.1_f32, -2.0, -0.5, 0.0, 0.3, 1.7, 3.1] {
             for tilt in [0.0_f32, 0.4, -1.0] {
-                let q = Quat::from_rotation_y(a)
-                    * Quat::from_rotation_x(tilt)
-                    * Quat::from_rotation_z(0.2);
+                let q = Quat::from_rotation_y(a) * Quat::from_rotation_x(tilt) * Quat::from_rotation_z(0.2);
                 let h = world_to_heading_of(q);
                 let expect = world_to_heading(heading_rad(q));
                 assert!(angle_between(h, expect) < 1e-5, "a {a} tilt {tilt}");

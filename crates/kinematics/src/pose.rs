@@ -68,15 +68,12 @@ impl Pose {
         for (j, joint) in skeleton.joints.iter().enumerate() {
             match joint.kind {
                 JointKind::Root => {
-                    self.root_pos_world_m =
-                        Vec3::new(values[0] as f32, values[1] as f32, values[2] as f32);
+                    self.root_pos_world_m = Vec3::new(values[0] as f32, values[1] as f32, values[2] as f32);
                     self.root_rot_world = q(3);
                     self.joint_rot_local[j] = Quat::IDENTITY;
                 }
                 JointKind::Spherical => self.joint_rot_local[j] = q(o),
-                JointKind::Revolute => {
-                    self.joint_rot_local[j] = revolute_rotation(values[o] as f32)
-                }
+                JointKind::Revolute => self.joint_rot_local[j] = revolute_rotation(values[o] as f32),
                 JointKind::Fixed => self.joint_rot_local[j] = Quat::IDENTITY,
             }
             o += joint.kind.pose_width();
@@ -92,12 +89,8 @@ impl Pose {
                     out.extend(self.root_pos_world_m.to_array().map(f64::from));
                     out.extend(quat_to_wxyz(canonical(self.root_rot_world)).map(f64::from));
                 }
-                JointKind::Spherical => {
-                    out.extend(quat_to_wxyz(canonical(self.joint_rot_local[j])).map(f64::from))
-                }
-                JointKind::Revolute => {
-                    out.push(f64::from(revolute_angle_rad(self.joint_rot_local[j])))
-                }
+                JointKind::Spherical => out.extend(quat_to_wxyz(canonical(self.joint_rot_local[j])).map(f64::from)),
+                JointKind::Revolute => out.push(f64::from(revolute_angle_rad(self.joint_rot_local[j]))),
                 JointKind::Fixed => {}
             }
         }

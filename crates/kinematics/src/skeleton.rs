@@ -162,9 +162,7 @@ impl Shape {
                 let ax = rot * Vec3::X;
                 let ay = rot * Vec3::Y;
                 let az = rot * Vec3::Z;
-                half_extents_m.x * ax.y.abs()
-                    + half_extents_m.y * ay.y.abs()
-                    + half_extents_m.z * az.y.abs()
+                half_extents_m.x * ax.y.abs() + half_extents_m.y * ay.y.abs() + half_extents_m.z * az.y.abs()
             }
         }
     }

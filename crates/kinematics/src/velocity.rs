@@ -26,16 +26,12 @@ pub fn frame_velocities(skeleton: &Skeleton, times_s: &[f64], poses: &[Pose]) ->
         let (a, b) = (&poses[f], &poses[f + 1]);
         let mut v = PoseVelocity::zero(skeleton.num_joints());
         v.root_linvel_world_m_per_s = (b.root_pos_world_m - a.root_pos_world_m) / dt;
-        v.root_angvel_world_rad_per_s =
-            angular_velocity_world(a.root_rot_world, b.root_rot_world, dt);
+        v.root_angvel_world_rad_per_s = angular_velocity_world(a.root_rot_world, b.root_rot_world, dt);
         for (j, joint) in skeleton.joints.iter().enumerate() {
             v.joint_angvel_local_rad_per_s[j] = match joint.kind {
-                JointKind::Spherical => {
-                    angular_velocity_local(a.joint_rot_local[j], b.joint_rot_local[j], dt)
-                }
+                JointKind::Spherical => angular_velocity_local(a.joint_rot_local[j], b.joint_rot_local[j], dt),
                 JointKind::Revolute => {
-                    let d = revolute_angle_rad(b.joint_rot_local[j])
-                        - revolute_angle_rad(a.joint_rot_local[j]);
+                    let d = revolute_angle_rad(b.joint_rot_local[j]) - revolute_angle_rad(a.joint_rot_local[j]);
                     Vec3::new(0.0, 0.0, d / dt)
                 }
                 JointKind::Root | JointKind::Fixed => Vec3::ZERO,
@@ -155,12 +151,7 @@ mod tests {
         assert!((rms(&l) / rms(&low) - 1.0).abs() < 0.01);
         assert!(rms(&h) / rms(&high) < 0.02);
         // Zero phase: the filtered low sine stays aligned with the input.
-        let corr: f64 = l[100..500]
-            .iter()
-            .zip(&low[100..500])
-            .map(|(a, b)| a * b)
-            .sum::<f64>()
-            / 200.0;
+        let corr: f64 = l[100..500].iter().zip(&low[100..500]).map(|(a, b)| a * b).sum::<f64>() / 200.0;
         assert!(corr > 0.99);
     }
 }

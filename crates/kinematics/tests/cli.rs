@@ -42,11 +42,7 @@ fn check_rejects_a_malformed_clip() {
     let dir = std::env::temp_dir().join(format!("mimic-kin-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("short.txt");
-    std::fs::write(
-        &bad,
-        r#"{"Loop": "wrap", "Frames": [[0.1, 1, 2], [0.1, 1, 2]]}"#,
-    )
-    .unwrap();
+    std::fs::write(&bad, r#"{"Loop": "wrap", "Frames": [[0.1, 1, 2], [0.1, 1, 2]]}"#).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_kinematics"))
         .arg("check")
         .arg(&bad)

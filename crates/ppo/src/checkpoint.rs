@@ -97,20 +97,8 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
     };
     let rec = |e: burn::store::RecordError| corrupt(path, format!("serialising: {e}"));
     let blobs: Vec<Vec<u8>> = vec![
-        trainer
-            .actor
-            .clone()
-            .into_record()
-            .into_bytes()
-            .map_err(rec)?
-            .to_vec(),
-        trainer
-            .critic
-            .clone()
-            .into_record()
-            .into_bytes()
-            .map_err(rec)?
-            .to_vec(),
+        trainer.actor.clone().into_record().into_bytes().map_err(rec)?.to_vec(),
+        trainer.critic.clone().into_record().into_bytes().map_err(rec)?.to_vec(),
         trainer.actor_opt.into_bytes().map_err(rec)?.to_vec(),
         trainer.critic_opt.into_bytes().map_err(rec)?.to_vec(),
     ];
@@ -120,12 +108,7 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
         samples: trainer.samples,
         iteration: trainer.iteration,
         rng_word_pos: trainer.rng.get_word_pos().to_string(),
-        env_rng_word_pos: trainer
-            .envs
-            .rng_positions()
-            .iter()
-            .map(u128::to_string)
-            .collect(),
+        env_rng_word_pos: trainer.envs.rng_positions().iter().map(u128::to_string).collect(),
         normalizer: trainer.normalizer.clone(),
         dims: (trainer.envs.observation_len(), trainer.envs.action_len()),
         sections: blobs.iter().map(|b| b.len() as u64).collect(),
@@ -163,17 +146,13 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
             format!("truncated in the header ({} of {hlen} bytes)", rest.len()),
         ));
     }
-    let header: Header =
-        serde_json::from_slice(&rest[..hlen]).map_err(|e| corrupt(path, format!("header: {e}")))?;
+    let header: Header = serde_json::from_slice(&rest[..hlen]).map_err(|e| corrupt(path, format!("header: {e}")))?;
     let payload = &rest[hlen..];
     let expected: u64 = header.sections.iter().sum();
     if payload.len() as u64 != expected {
         return Err(corrupt(
             path,
-            format!(
-                "payload is {} bytes, the header promises {expected}",
-                payload.len()
-            ),
+            format!("payload is {} bytes, the header promises {expected}", payload.len()),
         ));
     }
     if fnv1a(payload) != header.checksum {
@@ -186,28 +165,19 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
         at += len as usize;
     }
     if sections.len() != 4 {
-        return Err(corrupt(
-            path,
-            format!("expected 4 sections, found {}", sections.len()),
-        ));
+        return Err(corrupt(path, format!("expected 4 sections, found {}", sections.len())));
     }
     Ok((header, sections))
 }
 
 /// Restores `trainer` (built with the checkpoint's config) from `path`.
-pub fn restore<E: VecEnvironment>(
-    trainer: &mut Trainer<E>,
-    path: &Path,
-) -> Result<Header, CheckpointError> {
+pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Result<Header, CheckpointError> {
     let (header, sections) = read(path)?;
     let dims = (trainer.envs.observation_len(), trainer.envs.action_len());
     if header.dims != dims {
         return Err(CheckpointError::Mismatch {
             path: path.to_owned(),
-            reason: format!(
-                "observation/action sizes {:?}, this run has {dims:?}",
-                header.dims
-            ),
+            reason: format!("observation/action sizes {:?}, this run has {dims:?}", header.dims),
         });
     }
     if header.config.hidden != trainer.config.hidden {
@@ -243,10 +213,7 @@ pub fn restore<E: VecEnvironment>(
     trainer.normalizer = header.normalizer.clone();
     trainer.samples = header.samples;
     trainer.iteration = header.iteration;
-    let pos = |s: &str| {
-        s.parse::<u128>()
-            .map_err(|e| bad("rng position", e.to_string()))
-    };
+    let pos = |s: &str| s.parse::<u128>().map_err(|e| bad("rng position", e.to_string()));
     trainer.rng.set_word_pos(pos(&header.rng_word_pos)?);
     let env_pos = header
         .env_rng_word_pos

@@ -112,8 +112,7 @@ impl Cli {
         let mut c = match &self.config {
             None => PpoConfig::default(),
             Some(path) => {
-                let text = std::fs::read_to_string(path)
-                    .with_context(|| format!("reading {}", path.display()))?;
+                let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
                 if path.extension().is_some_and(|e| e == "json") {
                     serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?
                 } else {
@@ -157,11 +156,7 @@ impl Cli {
             let clip = std::path::Path::new(&c.clip)
                 .file_stem()
                 .map_or_else(|| c.clip.clone(), |s| s.to_string_lossy().into_owned());
-            PathBuf::from("runs").join(format!(
-                "{clip}-s{}{}",
-                c.seed,
-                if c.motion { "-motion" } else { "" }
-            ))
+            PathBuf::from("runs").join(format!("{clip}-s{}{}", c.seed, if c.motion { "-motion" } else { "" }))
         })
     }
 }

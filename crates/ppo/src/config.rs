@@ -143,19 +143,13 @@ impl PpoConfig {
             self.minibatch_size > 0 && self.minibatch_size <= self.batch_size(),
         )?;
         pos("update_epochs", self.update_epochs > 0)?;
-        pos(
-            "hidden",
-            !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
-        )?;
+        pos("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0))?;
         pos("gamma", (0.0..1.0).contains(&self.gamma))?;
         pos("gae_lambda", (0.0..=1.0).contains(&self.gae_lambda))?;
         pos("clip_coef", self.clip_coef > 0.0)?;
         pos("action_std", self.action_std > 0.0)?;
         pos("actor_lr", self.actor_lr > 0.0 && self.actor_lr.is_finite())?;
-        pos(
-            "critic_lr",
-            self.critic_lr > 0.0 && self.critic_lr.is_finite(),
-        )?;
+        pos("critic_lr", self.critic_lr > 0.0 && self.critic_lr.is_finite())?;
         pos("checkpoint_every", self.checkpoint_every > 0)?;
         if !["code", "paper"].contains(&self.reward_preset.as_str()) {
             return Err(format!(

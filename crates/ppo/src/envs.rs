@@ -134,9 +134,7 @@ impl VecEnvironment for ImitationVecEnv {
             self.endings[i] = match o {
                 StepOutcome::Running => Ending::None,
                 StepOutcome::TimeLimit => Ending::Truncated,
-                StepOutcome::Fell | StepOutcome::ClipEnded | StepOutcome::Diverged => {
-                    Ending::Terminal
-                }
+                StepOutcome::Fell | StepOutcome::ClipEnded | StepOutcome::Diverged => Ending::Terminal,
             };
             self.running_return[i] += self.inner.rewards[i];
             self.running_len[i] += 1;
@@ -184,11 +182,7 @@ impl VecEnvironment for ImitationVecEnv {
         std::mem::take(&mut self.finished)
     }
     fn rng_positions(&self) -> Vec<u128> {
-        self.inner
-            .envs()
-            .iter()
-            .map(sim::ImitationEnv::rng_word_pos)
-            .collect()
+        self.inner.envs().iter().map(sim::ImitationEnv::rng_word_pos).collect()
     }
     fn set_rng_positions(&mut self, positions: &[u128]) {
         for (e, &p) in self.inner.envs_mut().iter_mut().zip(positions) {
@@ -197,9 +191,9 @@ impl VecEnvironment for ImitationVecEnv {
     }
     fn drain_reward_terms(&mut self) -> Option<[f32; 6]> {
         let mut out = [f32::NAN; 6];
-        for k in 0..6 {
-            if self.term_count[k] > 0 {
-                out[k] = (self.term_sums[k] / self.term_count[k] as f64) as f32;
+        for ((o, &sum), &count) in out.iter_mut().zip(&self.term_sums).zip(&self.term_count) {
+            if count > 0 {
+                *o = (sum / count as f64) as f32;
             }
         }
         self.term_sums = [0.0; 6];

@@ -46,8 +46,7 @@ pub fn evaluate(
     let mut env = ImitationEnv::new(skeleton.clone(), clip.clone(), config, seed, 1 << 40)?;
     let mut obs = vec![0.0_f32; env.observation_len()];
     let max_steps = (episode_s * env.config().sim.control_hz).round();
-    let (mut ret_sum, mut err_sum, mut err_n, mut fall_time, mut no_fall) =
-        (0.0, 0.0, 0_u64, 0.0, 0);
+    let (mut ret_sum, mut err_sum, mut err_n, mut fall_time, mut no_fall) = (0.0, 0.0, 0_u64, 0.0, 0);
     for _ in 0..episodes {
         env.reset(&mut obs);
         let mut ret = 0.0;

@@ -40,9 +40,7 @@ pub fn compute_gae(
     returns: &mut [f32],
 ) {
     let n = num_steps * num_envs;
-    assert!(
-        rewards.len() == n && values.len() == n && next_values.len() == n && endings.len() == n
-    );
+    assert!(rewards.len() == n && values.len() == n && next_values.len() == n && endings.len() == n);
     assert!(advantages.len() == n && returns.len() == n);
     for e in 0..num_envs {
         let mut next_adv = 0.0_f32;

@@ -47,9 +47,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         if flag.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
-        eprintln!(
-            "\ninterrupted: finishing this iteration and saving a checkpoint (Ctrl-C again to quit at once)"
-        );
+        eprintln!("\ninterrupted: finishing this iteration and saving a checkpoint (Ctrl-C again to quit at once)");
     })?;
     eprintln!("run directory: {}", out.display());
     train_run(config, &out, resume, &stop)

@@ -41,10 +41,7 @@ impl MetricsWriter {
     pub fn open(dir: &Path) -> std::io::Result<Self> {
         let path = dir.join("metrics.csv");
         let exists = path.exists();
-        let mut file = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)?;
+        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path)?;
         if !exists {
             writeln!(file, "{}", COLUMNS.join(","))?;
         }
@@ -56,13 +53,7 @@ impl MetricsWriter {
         debug_assert_eq!(values.len(), COLUMNS.len());
         let row: Vec<String> = values
             .iter()
-            .map(|v| {
-                if v.is_finite() {
-                    format!("{v}")
-                } else {
-                    String::new()
-                }
-            })
+            .map(|v| if v.is_finite() { format!("{v}") } else { String::new() })
             .collect();
         writeln!(self.file, "{}", row.join(","))?;
         self.file.flush()
@@ -113,9 +104,7 @@ pub fn svg_plot(title: &str, y_label: &str, series: &[(String, Vec<(f64, f64)>)]
     const R: f64 = 20.0;
     const T: f64 = 40.0;
     const B: f64 = 60.0;
-    let colours = [
-        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
-    ];
+    let colours = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"];
     let pts = series.iter().flat_map(|(_, p)| p.iter());
     let (mut x_max, mut y_min, mut y_max) = (1.0_f64, f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y) in pts {
@@ -184,10 +173,7 @@ pub fn svg_plot(title: &str, y_label: &str, series: &[(String, Vec<(f64, f64)>)]
     for (i, (name, p)) in series.iter().enumerate() {
         let c = colours[i % colours.len()];
         if !p.is_empty() {
-            let path: Vec<String> = p
-                .iter()
-                .map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y)))
-                .collect();
+            let path: Vec<String> = p.iter().map(|&(x, y)| format!("{:.1},{:.1}", sx(x), sy(y))).collect();
             s += &format!(
                 "<polyline fill=\"none\" stroke=\"{c}\" stroke-width=\"2\" points=\"{}\"/>\n",
                 path.join(" ")
@@ -214,7 +200,5 @@ fn human(x: f64) -> String {
 }
 
 fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }

@@ -8,9 +8,11 @@
 //! [0, 1] and γ = 0.95).
 
 use burn::module::{Module, Param};
-use burn::nn::{Initializer, Linear, LinearConfig};
+use burn::nn::Linear;
 use burn::tensor::activation::relu;
-use burn::tensor::{Device, Tensor};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
 
 /// An MLP: hidden layers with ReLU, then a linear output.
 #[derive(Module, Debug)]
@@ -28,34 +30,41 @@ pub struct MlpConfig {
     pub hidden: Vec<usize>,
     /// Output width.
     pub d_output: usize,
-    /// Uniform half-range of the output layer's initial weights; `None` keeps Burn's default.
+    /// Uniform half-range of the output layer's initial weights; `None` means Glorot.
     pub head_init_scale: Option<f64>,
 }
 
+/// A linear layer `[d_in] → [d_out]` with weights drawn from `U(−limit, limit)` by `rng` and zero bias.
+fn linear(d_in: usize, d_out: usize, limit: f64, rng: &mut ChaCha8Rng, device: &Device) -> Linear {
+    let w: Vec<f32> = (0..d_in * d_out)
+        .map(|_| rng.random_range(-limit..limit) as f32)
+        .collect();
+    Linear {
+        weight: Param::from_tensor(Tensor::from_data(TensorData::new(w, [d_in, d_out]), device)),
+        bias: Some(Param::from_tensor(Tensor::zeros([d_out], device))),
+    }
+}
+
 impl MlpConfig {
-    /// Builds the network on `device`.
+    /// Builds the network on `device`, its weights drawn from `rng` (Glorot-uniform hidden layers and
+    /// zero biases, as DeepMimic; Burn's own initialisers are not reproducible from a seed here, so
+    /// mimic draws the numbers itself).
     #[must_use]
-    pub fn init(&self, device: &Device) -> Mlp {
+    pub fn init(&self, device: &Device, rng: &mut ChaCha8Rng) -> Mlp {
+        let glorot = |i: usize, o: usize| (6.0 / (i + o) as f64).sqrt();
         let mut layers = Vec::new();
         let mut d = self.d_input;
         for &h in &self.hidden {
-            layers.push(
-                LinearConfig::new(d, h)
-                    .with_initializer(Initializer::XavierUniform { gain: 1.0 })
-                    .init(device),
-            );
+            layers.push(linear(d, h, glorot(d, h), rng, device));
             d = h;
         }
-        let mut head = LinearConfig::new(d, self.d_output);
-        if let Some(s) = self.head_init_scale {
-            head = head.with_initializer(Initializer::Uniform { min: -s, max: s });
-        }
-        let mut head = head.init(device);
-        if self.head_init_scale.is_some()
-            && let Some(b) = head.bias.take()
-        {
-            head.bias = Some(Param::from_tensor(b.val().zeros_like()));
-        }
+        let head = linear(
+            d,
+            self.d_output,
+            self.head_init_scale.unwrap_or_else(|| glorot(d, self.d_output)),
+            rng,
+            device,
+        );
         Mlp { layers, head }
     }
 }
@@ -99,6 +108,7 @@ pub fn actor(
     action_std: f32,
     learn_log_std: bool,
     device: &Device,
+    rng: &mut ChaCha8Rng,
 ) -> Actor {
     let mean = MlpConfig {
         d_input: d_obs,
@@ -106,7 +116,7 @@ pub fn actor(
         d_output: d_act,
         head_init_scale: Some(0.01),
     }
-    .init(device);
+    .init(device, rng);
     let log_std = Tensor::<1>::full([d_act], action_std.ln(), device);
     let log_std = if learn_log_std {
         Param::from_tensor(log_std)
@@ -118,7 +128,7 @@ pub fn actor(
 
 /// Builds a critic.
 #[must_use]
-pub fn critic(d_obs: usize, hidden: &[usize], device: &Device) -> Critic {
+pub fn critic(d_obs: usize, hidden: &[usize], device: &Device, rng: &mut ChaCha8Rng) -> Critic {
     Critic {
         net: MlpConfig {
             d_input: d_obs,
@@ -126,7 +136,7 @@ pub fn critic(d_obs: usize, hidden: &[usize], device: &Device) -> Critic {
             d_output: 1,
             head_init_scale: None,
         }
-        .init(device),
+        .init(device, rng),
     }
 }
 
@@ -148,7 +158,5 @@ pub fn log_prob(mu: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> Tensor
     let k = mu.dims()[1] as f32;
     let ls = log_std.unsqueeze_dim::<2>(0);
     let z = (actions - mu) / ls.clone().exp();
-    (z.square().sum_dim(1).squeeze_dim::<1>(1) * -0.5)
-        - ls.sum()
-        - 0.5 * k * (2.0 * std::f32::consts::PI).ln()
+    (z.square().sum_dim(1).squeeze_dim::<1>(1) * -0.5) - ls.sum() - 0.5 * k * (2.0 * std::f32::consts::PI).ln()
 }

@@ -88,12 +88,8 @@ fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
 }
 
 /// Builds a trainer for `config` on its clip.
-pub fn build_trainer(
-    config: &PpoConfig,
-) -> anyhow::Result<(Trainer<ImitationVecEnv>, Arc<Skeleton>, Arc<Clip>)> {
-    config
-        .validate()
-        .map_err(|e| anyhow::anyhow!("config: {e}"))?;
+pub fn build_trainer(config: &PpoConfig) -> anyhow::Result<(Trainer<ImitationVecEnv>, Arc<Skeleton>, Arc<Clip>)> {
+    config.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
     let (skeleton, clip) = load_clip(config)?;
     let envs = ImitationVecEnv::new(
         skeleton.clone(),
@@ -108,9 +104,7 @@ pub fn build_trainer(
 /// DeepMimic's episode-length curriculum: 0.5 s → 20 s as `(samples / anneal)⁴`.
 #[must_use]
 pub fn curriculum_time_limit_s(samples: u64, anneal_samples: u64, end_s: f64) -> f64 {
-    let f = (samples as f64 / anneal_samples.max(1) as f64)
-        .min(1.0)
-        .powi(4);
+    let f = (samples as f64 / anneal_samples.max(1) as f64).min(1.0).powi(4);
     0.5 + f * (end_s - 0.5)
 }
 
@@ -145,12 +139,7 @@ pub fn resume_config(out: &Path, samples: Option<u64>) -> anyhow::Result<PpoConf
 /// Trains (or resumes, if `resume` is set, from the checkpoint in `out`: pass the config from
 /// [`resume_config`]) until the sample budget or until `stop` is raised; checkpoints at the end
 /// either way.
-pub fn train_run(
-    config: PpoConfig,
-    out: &Path,
-    resume: bool,
-    stop: &AtomicBool,
-) -> anyhow::Result<()> {
+pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt = out.join(CHECKPOINT);
     if !resume && ckpt.exists() {
@@ -164,10 +153,7 @@ pub fn train_run(
     if resume {
         checkpoint::restore(&mut trainer, &ckpt)?;
     }
-    std::fs::write(
-        out.join("config.json"),
-        serde_json::to_string_pretty(&config)?,
-    )?;
+    std::fs::write(out.join("config.json"), serde_json::to_string_pretty(&config)?)?;
     let mut metrics = MetricsWriter::open(out)?;
     let bar = ProgressBar::new(config.samples);
     bar.set_style(ProgressStyle::with_template(
@@ -280,10 +266,9 @@ pub fn evaluate_run(path: &Path, episodes: usize) -> anyhow::Result<Evaluation> 
 pub fn plot_runs(runs: &[PathBuf], column: &str, out: &Path) -> anyhow::Result<()> {
     let mut series = Vec::new();
     for r in runs {
-        let name = r.file_name().map_or_else(
-            || r.display().to_string(),
-            |n| n.to_string_lossy().into_owned(),
-        );
+        let name = r
+            .file_name()
+            .map_or_else(|| r.display().to_string(), |n| n.to_string_lossy().into_owned());
         series.push((
             name,
             read_column(&r.join("metrics.csv"), column).map_err(anyhow::Error::msg)?,

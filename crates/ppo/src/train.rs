@@ -7,9 +7,7 @@
 //! iteration ends is bootstrapped like a time limit.
 
 use burn::module::Module;
-use burn::optim::{
-    AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig, momentum::MomentumConfig,
-};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer, SgdConfig, momentum::MomentumConfig};
 use burn::tensor::Device;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,9 +17,7 @@ use crate::envs::{EpisodeStats, VecEnvironment};
 use crate::gae::{Ending, compute_gae};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic, log_prob};
-use crate::update::{
-    bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss,
-};
+use crate::update::{bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss};
 
 /// Values are `VALUE_OFFSET + VALUE_SCALE · v_n`: DeepMimic's normalisation for rewards in [0, 1]
 /// and γ = 0.95 (bounds [0, 20]). Recomputed from γ in [`Trainer::new`].
@@ -100,11 +96,7 @@ fn optimizer(kind: OptimizerConfig) -> ModuleOptimizer {
     match kind {
         OptimizerConfig::Adam => AdamConfig::new().with_epsilon(1e-5).init(),
         OptimizerConfig::Sgd { momentum } => SgdConfig::new()
-            .with_momentum(Some(
-                MomentumConfig::new()
-                    .with_momentum(momentum)
-                    .with_nesterov(false),
-            ))
+            .with_momentum(Some(MomentumConfig::new().with_momentum(momentum).with_nesterov(false)))
             .init(),
     }
 }
@@ -115,6 +107,9 @@ impl<E: VecEnvironment> Trainer<E> {
         let device = Device::default().autodiff();
         device.seed(config.seed);
         let (d_obs, d_act) = (envs.observation_len(), envs.action_len());
+        // Parameters are drawn from the run seed by mimic itself, so a run is reproducible.
+        let mut init_rng = ChaCha8Rng::seed_from_u64(config.seed);
+        init_rng.set_stream(u64::MAX - 1);
         let actor = actor(
             d_obs,
             d_act,
@@ -122,10 +117,10 @@ impl<E: VecEnvironment> Trainer<E> {
             config.action_std,
             config.learn_log_std,
             &device,
+            &mut init_rng,
         );
-        let critic = critic(d_obs, &config.hidden, &device);
-        let normalizer =
-            Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
+        let critic = critic(d_obs, &config.hidden, &device, &mut init_rng);
+        let normalizer = Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         rng.set_stream(u64::MAX);
         let (low, high) = envs.action_bounds();
@@ -162,8 +157,7 @@ impl<E: VecEnvironment> Trainer<E> {
         let critic_inf = self.critic.valid();
         let log_std: Vec<f32> = to_vec(actor_inf.log_std.val());
         let std: Vec<f32> = log_std.iter().map(|l| l.exp()).collect();
-        let log_norm_const: f32 =
-            log_std.iter().sum::<f32>() + 0.5 * d_act as f32 * (2.0 * std::f32::consts::PI).ln();
+        let log_norm_const: f32 = log_std.iter().sum::<f32>() + 0.5 * d_act as f32 * (2.0 * std::f32::consts::PI).ln();
 
         // ── Rollout ───────────────────────────────────────────────────────────────────────────
         let mut obs_raw = vec![0.0_f32; total * d_obs];
@@ -215,13 +209,10 @@ impl<E: VecEnvironment> Trainer<E> {
                 if t + 1 == t_max && e == Ending::None {
                     // The segment ends here: bootstrap from the current observation.
                     e = Ending::Truncated;
-                    truncated_obs
-                        .extend_from_slice(&self.envs.observations()[i * d_obs..(i + 1) * d_obs]);
+                    truncated_obs.extend_from_slice(&self.envs.observations()[i * d_obs..(i + 1) * d_obs]);
                     truncated_at.push(idx);
                 } else if e == Ending::Truncated {
-                    truncated_obs.extend_from_slice(
-                        &self.envs.final_observations()[i * d_obs..(i + 1) * d_obs],
-                    );
+                    truncated_obs.extend_from_slice(&self.envs.final_observations()[i * d_obs..(i + 1) * d_obs]);
                     truncated_at.push(idx);
                 }
                 endings[idx] = e;
@@ -236,12 +227,7 @@ impl<E: VecEnvironment> Trainer<E> {
         }
         if !truncated_at.is_empty() {
             self.normalizer.apply(&mut truncated_obs);
-            let v = to_vec(critic_inf.forward(tensor2(
-                &truncated_obs,
-                truncated_at.len(),
-                d_obs,
-                &inference,
-            )));
+            let v = to_vec(critic_inf.forward(tensor2(&truncated_obs, truncated_at.len(), d_obs, &inference)));
             for (&idx, vi) in truncated_at.iter().zip(v) {
                 next_values[idx] = self.value.offset + self.value.scale * vi;
             }
@@ -327,8 +313,7 @@ impl<E: VecEnvironment> Trainer<E> {
                     tensor1(&b_adv, &self.device),
                     c.clip_coef,
                 );
-                let loss = surrogate.clone()
-                    + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
+                let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
                 let mut grads = GradientsParams::from_grads(loss.backward(), &self.actor);
                 clip_global_norm(&self.actor, &mut grads, c.max_grad_norm);
                 self.actor = self.actor_opt.step(c.actor_lr, self.actor.clone(), grads);
@@ -337,14 +322,11 @@ impl<E: VecEnvironment> Trainer<E> {
                 let vl = value_loss(v, tensor1(&b_ret, &self.device));
                 let mut grads = GradientsParams::from_grads(vl.backward(), &self.critic);
                 clip_global_norm(&self.critic, &mut grads, c.max_grad_norm);
-                self.critic = self
-                    .critic_opt
-                    .step(c.critic_lr, self.critic.clone(), grads);
+                self.critic = self.critic_opt.step(c.critic_lr, self.critic.clone(), grads);
                 // Diagnostics.
                 let r = to_vec(ratio.inner());
                 kl_sum += r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32;
-                cf_sum +=
-                    r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
+                cf_sum += r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
                 pl_sum += to_vec(surrogate.inner())[0];
                 vl_sum += to_vec(vl.inner())[0];
                 batches += 1;

@@ -112,10 +112,7 @@ pub fn tensor1(data: &[f32], device: &Device) -> Tensor<1> {
 /// A tensor's values as a `Vec<f32>`.
 #[must_use]
 pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data()
-        .as_slice::<f32>()
-        .expect("f32 tensor")
-        .to_vec()
+    t.into_data().as_slice::<f32>().expect("f32 tensor").to_vec()
 }
 
 #[cfg(test)]
@@ -135,7 +132,7 @@ mod tests {
         let terms = [
             (r[0] * 1.0).min(r[0].clamp(0.8, 1.2) * 1.0),
             (r[1] * 1.0).min(1.2 * 1.0),
-            (r[2] * -1.0).min(0.8 * -1.0),
+            (-r[2]).min(-0.8),
             (r[3] * -2.0).min(r[3].clamp(0.8, 1.2) * -2.0),
         ];
         let expect = -(terms.iter().sum::<f32>()) / 4.0;

@@ -19,15 +19,9 @@ fn main() -> anyhow::Result<()> {
     let s = humanoid3d();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../motions");
     let dt = 1.0 / 30.0;
-    println!(
-        "clip      T[s]   |e|[m]  err(lag 0.1s)  r_m(lag)  pose(lag)  err(lag 1/30s)  err(frozen)  r_m(frozen)"
-    );
+    println!("clip      T[s]   |e|[m]  err(lag 0.1s)  r_m(lag)  pose(lag)  err(lag 1/30s)  err(frozen)  r_m(frozen)");
     for name in ["walk", "spinkick", "run", "backflip"] {
-        let clip = Clip::load(
-            &root.join(format!("humanoid3d_{name}.txt")),
-            &s,
-            ClipOptions::default(),
-        )?;
+        let clip = Clip::load(&root.join(format!("humanoid3d_{name}.txt")), &s, ClipOptions::default())?;
         for window in [0.1, 0.2, 0.3, 0.5, 0.75, 1.0] {
             let mut config = RewardConfig::default().with_motion(true);
             config.motion.window_s = window;

@@ -26,12 +26,7 @@ pub struct RewardBatch {
 impl RewardBatch {
     /// `num_envs` rest-pose pairs, histories sized for records `min_dt_s` apart.
     #[must_use]
-    pub fn new(
-        skeleton: &Skeleton,
-        reward: &ImitationReward,
-        num_envs: usize,
-        min_dt_s: f64,
-    ) -> Self {
+    pub fn new(skeleton: &Skeleton, reward: &ImitationReward, num_envs: usize, min_dt_s: f64) -> Self {
         RewardBatch {
             sims: vec![CharacterState::new(skeleton); num_envs],
             refs: vec![CharacterState::new(skeleton); num_envs],
@@ -57,19 +52,14 @@ impl RewardBatch {
     ///
     /// # Panics
     /// If `t_s.len()` differs from the batch size.
-    pub fn evaluate(
-        &mut self,
-        reward: &ImitationReward,
-        t_s: &[f64],
-    ) -> Result<(), MotionEncodingError> {
+    pub fn evaluate(&mut self, reward: &ImitationReward, t_s: &[f64]) -> Result<(), MotionEncodingError> {
         assert_eq!(t_s.len(), self.sims.len(), "one time per environment");
         let pairs = self
             .sims
             .iter_mut()
             .zip(self.refs.iter_mut())
             .zip(self.histories.iter_mut());
-        for ((((sim, reference), history), terms), &t) in pairs.zip(self.terms.iter_mut()).zip(t_s)
-        {
+        for ((((sim, reference), history), terms), &t) in pairs.zip(self.terms.iter_mut()).zip(t_s) {
             sim.update_world();
             reference.update_world();
             *terms = reward.step(history, t, sim, reference)?;

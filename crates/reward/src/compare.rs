@@ -88,10 +88,7 @@ pub fn compare_clips(
     b: &Clip,
 ) -> Result<Comparison, MotionEncodingError> {
     let times = b.frame_times_s();
-    let min_dt = times
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(f64::INFINITY, f64::min);
+    let min_dt = times.windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
     let mut history = reward.motion_history(min_dt);
     let mut sa = CharacterState::new(skeleton);
     let mut sb = CharacterState::new(skeleton);

@@ -5,9 +5,7 @@ use serde::Serialize;
 
 use crate::config::{EndEffectorAggregation, JointAggregation, RewardConfig};
 use crate::motion_encoding::{MotionEncoding, MotionEncodingError, MotionError, MotionHistory};
-use crate::terms::{
-    WeightedJoint, com_error, end_effector_error, pose_error, root_error, velocity_error,
-};
+use crate::terms::{WeightedJoint, com_error, end_effector_error, pose_error, root_error, velocity_error};
 
 /// Every term of one evaluation. Rewards are in `[0, 1]`; errors are what they exponentiate.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -161,9 +159,7 @@ impl ImitationReward {
         let pose_err = pose_error(sim, reference, &self.joints);
         let vel_err = velocity_error(sim, reference, &self.joints);
         let mut ee_err = end_effector_error(&sim.world, &reference.world, &self.end_effectors);
-        if c.end_effector_aggregation == EndEffectorAggregation::Mean
-            && !self.end_effectors.is_empty()
-        {
+        if c.end_effector_aggregation == EndEffectorAggregation::Mean && !self.end_effectors.is_empty() {
             ee_err /= self.end_effectors.len() as f32;
         }
         let root_err = root_error(sim, reference, &c.root);
@@ -177,11 +173,8 @@ impl ImitationReward {
         let motion_reward = motion.map(|m| (-c.motion.scale * m.mean_squared).exp());
 
         let w = &c.weights;
-        let mut num = w.pose * pose
-            + w.velocity * velocity
-            + w.end_effector * end_effector
-            + w.root * root
-            + w.com * com;
+        let mut num =
+            w.pose * pose + w.velocity * velocity + w.end_effector * end_effector + w.root * root + w.com * com;
         let mut den = w.pose + w.velocity + w.end_effector + w.root + w.com;
         if c.motion.enabled
             && let Some(rm) = motion_reward
@@ -217,11 +210,8 @@ impl ImitationReward {
         sim: &CharacterState,
         reference: &CharacterState,
     ) -> Result<RewardTerms, MotionEncodingError> {
-        self.motion
-            .record(history, t_s, &sim.world, &reference.world)?;
-        let m = self
-            .motion
-            .error(history, t_s, &sim.world, &reference.world);
+        self.motion.record(history, t_s, &sim.world, &reference.world)?;
+        let m = self.motion.error(history, t_s, &sim.world, &reference.world);
         Ok(self.evaluate(sim, reference, m))
     }
 }

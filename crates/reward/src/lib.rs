@@ -35,11 +35,9 @@ pub mod terms;
 pub use batch::RewardBatch;
 pub use compare::{Comparison, FrameComparison, MeanTerms, compare_clips};
 pub use config::{
-    ComQuantity, EndEffectorAggregation, JointAggregation, Keypoints, MotionEncodingConfig,
-    Operator, Preset, RewardConfig, RootErrorWeights, TermScales, TermWeights,
+    ComQuantity, EndEffectorAggregation, JointAggregation, Keypoints, MotionEncodingConfig, Operator, Preset,
+    RewardConfig, RootErrorWeights, TermScales, TermWeights,
 };
 pub use imitation::{ImitationReward, RewardError, RewardTerms, TermErrors};
 pub use metrics::{keypoint_loss, rotation_loss};
-pub use motion_encoding::{
-    KeypointHistory, MotionEncoding, MotionEncodingError, MotionError, MotionHistory,
-};
+pub use motion_encoding::{KeypointHistory, MotionEncoding, MotionEncodingError, MotionError, MotionHistory};

@@ -8,10 +8,7 @@ use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
 use reward::{ImitationReward, Operator, Preset, RewardConfig, compare_clips};
 
 #[derive(Parser)]
-#[command(
-    name = "reward",
-    about = "Imitation reward and motion metrics between clips"
-)]
+#[command(name = "reward", about = "Imitation reward and motion metrics between clips")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -13,11 +13,7 @@ use crate::terms::heading_frame_point;
 
 /// `L_P` (m) over `keypoints`.
 #[must_use]
-pub fn keypoint_loss(
-    sim: &CharacterState,
-    reference: &CharacterState,
-    keypoints: &[JointId],
-) -> f32 {
+pub fn keypoint_loss(sim: &CharacterState, reference: &CharacterState, keypoints: &[JointId]) -> f32 {
     keypoints
         .iter()
         .map(|k| {
@@ -34,10 +30,7 @@ pub fn rotation_loss(sim: &CharacterState, reference: &CharacterState, skeleton:
     let mut sum = angle_between(sim.pose.root_rot_world, reference.pose.root_rot_world);
     for (j, joint) in skeleton.joints.iter().enumerate() {
         if joint.kind.is_actuated() {
-            sum += angle_between(
-                sim.pose.joint_rot_local[j],
-                reference.pose.joint_rot_local[j],
-            );
+            sum += angle_between(sim.pose.joint_rot_local[j], reference.pose.joint_rot_local[j]);
         }
     }
     sum

@@ -34,9 +34,7 @@ pub enum MotionEncodingError {
     #[error("motion window: expected a positive number of seconds, found {0}")]
     Window(f64),
     /// Records pushed closer together than the history was sized for.
-    #[error(
-        "keypoint history: record at {t_s} s follows {last_s} s, closer than the {min_dt_s} s it was sized for"
-    )]
+    #[error("keypoint history: record at {t_s} s follows {last_s} s, closer than the {min_dt_s} s it was sized for")]
     TooFrequent {
         /// New record time.
         t_s: f64,
@@ -48,27 +46,22 @@ pub enum MotionEncodingError {
 }
 
 /// Resolves a keypoint choice to joint ids.
-pub fn resolve_keypoints(
-    skeleton: &Skeleton,
-    keypoints: &Keypoints,
-) -> Result<Vec<JointId>, MotionEncodingError> {
+pub fn resolve_keypoints(skeleton: &Skeleton, keypoints: &Keypoints) -> Result<Vec<JointId>, MotionEncodingError> {
     let ids = match keypoints {
         Keypoints::AllJoints => (0..skeleton.num_joints()).map(JointId).collect(),
         Keypoints::EndEffectors => skeleton.end_effectors(),
         Keypoints::Named(names) => names
             .iter()
             .map(|n| {
-                skeleton
-                    .joint_id(n)
-                    .ok_or_else(|| MotionEncodingError::UnknownJoint {
-                        name: n.clone(),
-                        known: skeleton
-                            .joints
-                            .iter()
-                            .map(|j| j.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                    })
+                skeleton.joint_id(n).ok_or_else(|| MotionEncodingError::UnknownJoint {
+                    name: n.clone(),
+                    known: skeleton
+                        .joints
+                        .iter()
+                        .map(|j| j.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
             })
             .collect::<Result<_, _>>()?,
     };
@@ -135,12 +128,7 @@ impl KeypointHistory {
     }
 
     /// Records the keypoints of `world` at `t_s`. Allocation-free.
-    pub fn push(
-        &mut self,
-        t_s: f64,
-        world: &WorldPose,
-        keypoints: &[JointId],
-    ) -> Result<(), MotionEncodingError> {
+    pub fn push(&mut self, t_s: f64, world: &WorldPose, keypoints: &[JointId]) -> Result<(), MotionEncodingError> {
         debug_assert_eq!(keypoints.len(), self.num_keypoints);
         if self.len > 0 {
             let last_s = self.times_s[(self.start + self.len - 1) % self.capacity];
@@ -161,8 +149,7 @@ impl KeypointHistory {
             s
         };
         self.times_s[slot] = t_s;
-        let row =
-            &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
+        let row = &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
         for (dst, k) in row.iter_mut().zip(keypoints) {
             *dst = world.joint_pos_world_m[k.0];
         }
@@ -260,10 +247,7 @@ impl MotionHistory {
 
 impl MotionEncoding {
     /// Resolves keypoints and checks the window.
-    pub fn new(
-        skeleton: &Skeleton,
-        config: &MotionEncodingConfig,
-    ) -> Result<Self, MotionEncodingError> {
+    pub fn new(skeleton: &Skeleton, config: &MotionEncodingConfig) -> Result<Self, MotionEncodingError> {
         if !(config.window_s.is_finite() && config.window_s > 0.0) {
             return Err(MotionEncodingError::Window(config.window_s));
         }

@@ -23,11 +23,7 @@ pub struct WeightedJoint {
 /// rotations (world for the root, local otherwise).
 #[inline]
 #[must_use]
-pub fn pose_error(
-    sim: &CharacterState,
-    reference: &CharacterState,
-    joints: &[WeightedJoint],
-) -> f32 {
+pub fn pose_error(sim: &CharacterState, reference: &CharacterState, joints: &[WeightedJoint]) -> f32 {
     let mut err = 0.0;
     for wj in joints {
         let theta2 = if wj.joint == 0 {
@@ -46,16 +42,11 @@ pub fn pose_error(
 /// Velocity error (rad²/s²): `Σ wⱼ ‖ω̂ⱼ − ωⱼ‖²`, world frame for the root, local otherwise.
 #[inline]
 #[must_use]
-pub fn velocity_error(
-    sim: &CharacterState,
-    reference: &CharacterState,
-    joints: &[WeightedJoint],
-) -> f32 {
+pub fn velocity_error(sim: &CharacterState, reference: &CharacterState, joints: &[WeightedJoint]) -> f32 {
     let mut err = 0.0;
     for wj in joints {
         let d = if wj.joint == 0 {
-            sim.velocity.root_angvel_world_rad_per_s
-                - reference.velocity.root_angvel_world_rad_per_s
+            sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s
         } else {
             sim.velocity.joint_angvel_local_rad_per_s[wj.joint]
                 - reference.velocity.joint_angvel_local_rad_per_s[wj.joint]
@@ -95,12 +86,10 @@ pub fn end_effector_error(sim: &WorldPose, reference: &WorldPose, joints: &[usiz
 #[must_use]
 pub fn root_error(sim: &CharacterState, reference: &CharacterState, w: &RootErrorWeights) -> f32 {
     let ground = |s: &CharacterState| Vec3::new(0.0, s.world.ground_height_m, 0.0);
-    let dp = (sim.pose.root_pos_world_m - ground(sim))
-        - (reference.pose.root_pos_world_m - ground(reference));
+    let dp = (sim.pose.root_pos_world_m - ground(sim)) - (reference.pose.root_pos_world_m - ground(reference));
     let theta2 = angle_between_squared(sim.pose.root_rot_world, reference.pose.root_rot_world);
     let dv = sim.velocity.root_linvel_world_m_per_s - reference.velocity.root_linvel_world_m_per_s;
-    let dw =
-        sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s;
+    let dw = sim.velocity.root_angvel_world_rad_per_s - reference.velocity.root_angvel_world_rad_per_s;
     w.position * dp.length_squared()
         + w.rotation * theta2
         + w.linear_velocity * dv.length_squared()
@@ -112,9 +101,7 @@ pub fn root_error(sim: &CharacterState, reference: &CharacterState, w: &RootErro
 #[must_use]
 pub fn com_error(sim: &WorldPose, reference: &WorldPose, quantity: ComQuantity) -> f32 {
     match quantity {
-        ComQuantity::Velocity => {
-            (sim.com_linvel_world_m_per_s - reference.com_linvel_world_m_per_s).length_squared()
-        }
+        ComQuantity::Velocity => (sim.com_linvel_world_m_per_s - reference.com_linvel_world_m_per_s).length_squared(),
         ComQuantity::Position => {
             let g = |w: &WorldPose| Vec3A::new(0.0, w.ground_height_m, 0.0);
             ((sim.com_world_m - g(sim)) - (reference.com_world_m - g(reference))).length_squared()

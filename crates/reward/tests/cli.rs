@@ -18,11 +18,7 @@ fn compare_json_has_mean_terms_losses_and_per_frame() {
         .args(["--window", "0.3", "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "pose",
@@ -36,11 +32,7 @@ fn compare_json_has_mean_terms_losses_and_per_frame() {
         "lr",
         "lm",
     ] {
-        assert!(
-            v["mean"][key].is_number(),
-            "mean.{key} missing: {}",
-            v["mean"]
-        );
+        assert!(v["mean"][key].is_number(), "mean.{key} missing: {}", v["mean"]);
     }
     let frames = v["per_frame"].as_array().unwrap();
     assert_eq!(frames.len(), 39);

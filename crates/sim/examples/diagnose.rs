@@ -14,10 +14,7 @@ fn main() {
     let hz: f64 = args.next().map_or(240.0, |s| s.parse().unwrap());
     let substeps: usize = args.next().map_or(1, |s| s.parse().unwrap());
     let s = humanoid3d();
-    let path = format!(
-        "{}/../../motions/humanoid3d_{name}.txt",
-        env!("CARGO_MANIFEST_DIR")
-    );
+    let path = format!("{}/../../motions/humanoid3d_{name}.txt", env!("CARGO_MANIFEST_DIR"));
     let clip = Clip::load(path.as_ref(), &s, ClipOptions::default()).unwrap();
     let config = EnvConfig {
         random_start: false,
@@ -29,8 +26,7 @@ fn main() {
         },
         ..EnvConfig::default()
     };
-    let mut env =
-        ImitationEnv::new(Arc::new(s.clone()), Arc::new(clip.clone()), config, 1, 0).unwrap();
+    let mut env = ImitationEnv::new(Arc::new(s.clone()), Arc::new(clip.clone()), config, 1, 0).unwrap();
     let mut obs = vec![0.0; env.observation_len()];
     env.reset_at(0.0, &mut obs);
     let mut st = CharacterState::new(&s);
@@ -54,10 +50,7 @@ fn main() {
             n += 1;
             for (j, joint) in s.joints.iter().enumerate() {
                 if joint.kind.is_actuated() {
-                    let e = angle_between(
-                        env.sim_state().pose.joint_rot_local[j],
-                        target.joint_rot_local[j],
-                    );
+                    let e = angle_between(env.sim_state().pose.joint_rot_local[j], target.joint_rot_local[j]);
                     sum[j] += e;
                     max[j] = max[j].max(e);
                 }
@@ -94,8 +87,7 @@ fn main() {
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
             let mid = 0.5 * (d.low + d.high);
-            *a = mid
-                + scale * (((state >> 40) as f32 / (1u64 << 24) as f32) - 0.5) * (d.high - d.low);
+            *a = mid + scale * (((state >> 40) as f32 / (1u64 << 24) as f32) - 0.5) * (d.high - d.low);
         }
         env.step(&action, &mut obs).unwrap();
         let (world, bodies) = (env.world(), &env.humanoid().bodies);
@@ -106,13 +98,8 @@ fn main() {
             .skip(1)
             .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
         {
-            let (bp, bc) = (
-                &world.bodies[bodies[joint.parent.unwrap().0]],
-                &world.bodies[bodies[j]],
-            );
-            sep[j] = sep[j].max(
-                (bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length(),
-            );
+            let (bp, bc) = (&world.bodies[bodies[joint.parent.unwrap().0]], &world.bodies[bodies[j]]);
+            sep[j] = sep[j].max((bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length());
         }
     }
     for (j, joint) in s

@@ -15,11 +15,7 @@ fn main() {
     let load = |n: &str| {
         Arc::new(
             Clip::load(
-                format!(
-                    "{}/../../motions/humanoid3d_{n}.txt",
-                    env!("CARGO_MANIFEST_DIR")
-                )
-                .as_ref(),
+                format!("{}/../../motions/humanoid3d_{n}.txt", env!("CARGO_MANIFEST_DIR")).as_ref(),
                 &s,
                 ClipOptions::default(),
             )
@@ -27,9 +23,7 @@ fn main() {
         )
     };
     let (walk, kick) = (load("walk"), load("spinkick"));
-    println!(
-        "sim_hz substeps pgs warm  control_steps/s  max_sep_mm  spinkick_track_deg  walk_track_deg"
-    );
+    println!("sim_hz substeps pgs warm  control_steps/s  max_sep_mm  spinkick_track_deg  walk_track_deg");
     let configs: Vec<(f64, usize, usize, bool)> = match std::env::args().nth(1).as_deref() {
         Some("sweep") => vec![
             (120.0, 1, 1, false),
@@ -133,14 +127,8 @@ fn main() {
                 .skip(1)
                 .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
             {
-                let (bp, bc) = (
-                    &world.bodies[bodies[joint.parent.unwrap().0]],
-                    &world.bodies[bodies[j]],
-                );
-                worst = worst.max(
-                    (bp.translation() + *bp.rotation() * joint.attach_m - bc.translation())
-                        .length(),
-                );
+                let (bp, bc) = (&world.bodies[bodies[joint.parent.unwrap().0]], &world.bodies[bodies[j]]);
+                worst = worst.max((bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length());
             }
         }
         let mut track = |clip: &Arc<Clip>| {
@@ -176,10 +164,7 @@ fn main() {
                 if t > 0.5 {
                     for (j, joint) in s.joints.iter().enumerate() {
                         if joint.kind.is_actuated() {
-                            sum += angle_between(
-                                env.sim_state().pose.joint_rot_local[j],
-                                target.joint_rot_local[j],
-                            );
+                            sum += angle_between(env.sim_state().pose.joint_rot_local[j], target.joint_rot_local[j]);
                             n += 1;
                         }
                     }

@@ -74,16 +74,8 @@ impl ActionSpace {
         for (j, joint) in skeleton.joints.iter().enumerate() {
             match joint.kind {
                 JointKind::Spherical => {
-                    let lo = joint
-                        .limits_rad
-                        .iter()
-                        .map(|l| l.low_rad)
-                        .fold(1.0_f32, f32::min);
-                    let hi = joint
-                        .limits_rad
-                        .iter()
-                        .map(|l| l.high_rad)
-                        .fold(0.0_f32, f32::max);
+                    let lo = joint.limits_rad.iter().map(|l| l.low_rad).fold(1.0_f32, f32::min);
+                    let hi = joint.limits_rad.iter().map(|l| l.high_rad).fold(0.0_f32, f32::max);
                     let scale = 0.5 / (hi - lo);
                     let mid = 0.5 * (lo + hi);
                     dims.push(ActionDim {
@@ -95,10 +87,7 @@ impl ActionSpace {
                         high: mid * scale + 1.0,
                     });
                     names.push(format!("{} angle", joint.name));
-                    for (c, (axis, offset)) in [("x", 0.0), ("y", 0.0), ("z", -0.2)]
-                        .into_iter()
-                        .enumerate()
-                    {
+                    for (c, (axis, offset)) in [("x", 0.0), ("y", 0.0), ("z", -0.2)].into_iter().enumerate() {
                         dims.push(ActionDim {
                             joint: j,
                             component: c + 1,

@@ -145,11 +145,7 @@ impl ImitationEnv {
     ) -> Result<Self, EnvError> {
         let s = &config.sim;
         let ratio = s.sim_hz / s.control_hz;
-        if !(s.sim_hz > 0.0
-            && s.control_hz > 0.0
-            && (ratio - ratio.round()).abs() < 1e-9
-            && ratio >= 1.0)
-        {
+        if !(s.sim_hz > 0.0 && s.control_hz > 0.0 && (ratio - ratio.round()).abs() < 1e-9 && ratio >= 1.0) {
             return Err(EnvError::Rates {
                 sim_hz: s.sim_hz,
                 control_hz: s.control_hz,
@@ -318,21 +314,17 @@ impl ImitationEnv {
         // The reference's ground moves with it (DeepMimic snaps the reference origin to the lifted root).
         self.reference.world.ground_height_m = self.ref_offset_m.y;
         // The simulation starts exactly there, with every velocity copied.
-        self.humanoid
-            .set_state(&mut self.world, &self.reference.world);
+        self.humanoid.set_state(&mut self.world, &self.reference.world);
         self.sim.pose.copy_from(&self.reference.pose);
         self.sim.velocity.copy_from(&self.reference.velocity);
         self.sim.update_world();
-        self.targets
-            .copy_from_slice(&self.reference.pose.joint_rot_local);
+        self.targets.copy_from_slice(&self.reference.pose.joint_rot_local);
         set_targets(&mut self.world, &self.humanoid, skeleton, &self.targets);
         self.history.clear();
-        let _ = self.reward.motion().record(
-            &mut self.history,
-            0.0,
-            &self.sim.world,
-            &self.reference.world,
-        );
+        let _ = self
+            .reward
+            .motion()
+            .record(&mut self.history, 0.0, &self.sim.world, &self.reference.world);
         write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
     }
 
@@ -385,18 +377,11 @@ impl ImitationEnv {
 
         let terms = self
             .reward
-            .step(
-                &mut self.history,
-                self.t_episode_s,
-                &self.sim,
-                &self.reference,
-            )
+            .step(&mut self.history, self.t_episode_s, &self.sim, &self.reference)
             .unwrap_or_else(|_| self.reward.evaluate(&self.sim, &self.reference, None));
         let outcome = if fell {
             StepOutcome::Fell
-        } else if self.clip.loop_mode() == LoopMode::None
-            && self.t_ref_s > self.clip.duration_s() + 1e-9
-        {
+        } else if self.clip.loop_mode() == LoopMode::None && self.t_ref_s > self.clip.duration_s() + 1e-9 {
             StepOutcome::ClipEnded
         } else if self.t_episode_s >= self.time_limit_s - 1e-9 {
             StepOutcome::TimeLimit
@@ -409,24 +394,15 @@ impl ImitationEnv {
             StepOutcome::TimeLimit => self.counts.time_limit += 1,
             _ => {}
         }
-        let reward = if outcome == StepOutcome::Fell {
-            0.0
-        } else {
-            terms.total
-        };
-        StepResult {
-            reward,
-            outcome,
-            terms,
-        }
+        let reward = if outcome == StepOutcome::Fell { 0.0 } else { terms.total };
+        StepResult { reward, outcome, terms }
     }
 
     /// Samples the reference at the current time, re-anchoring its root x/z to the simulation's at
     /// each new cycle of a wrapping clip.
     fn update_reference(&mut self) {
         let skeleton = &*self.skeleton;
-        self.reference
-            .set_from_clip(&self.clip, self.t_ref_s, skeleton);
+        self.reference.set_from_clip(&self.clip, self.t_ref_s, skeleton);
         let cycle = self.clip.locate(self.t_ref_s).cycle;
         if self.clip.loop_mode() == LoopMode::Wrap && cycle != self.cycle {
             self.cycle = cycle;
@@ -441,11 +417,8 @@ impl ImitationEnv {
     }
 
     fn touches_ground(&mut self) -> bool {
-        self.humanoid.ground_contacts(
-            &self.world,
-            self.config.fall_contact_distance_m,
-            &mut self.contacts,
-        );
+        self.humanoid
+            .ground_contacts(&self.world, self.config.fall_contact_distance_m, &mut self.contacts);
         self.contacts
             .iter()
             .any(|&b| self.fall_body.get(b).copied().unwrap_or(false))

@@ -16,10 +16,9 @@
 use glam::{Quat, Vec3};
 use kinematics::{JointKind, Pose, PoseVelocity, Shape, Skeleton, WorldPose};
 use rapier3d::prelude::{
-    CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJoint, Group,
-    ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxis, MotorModel,
-    PhysicsWorld, RevoluteJointBuilder, RigidBodyBuilder, RigidBodyHandle, SharedShape,
-    SphericalJointBuilder,
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJoint, Group, ImpulseJointHandle,
+    InteractionGroups, InteractionTestMode, JointAxis, MotorModel, PhysicsWorld, RevoluteJointBuilder,
+    RigidBodyBuilder, RigidBodyHandle, SharedShape, SphericalJointBuilder,
 };
 
 use crate::config::SimConfig;
@@ -50,9 +49,7 @@ fn shared_shape(shape: &Shape) -> SharedShape {
             radius_m,
             cylinder_length_m,
         } => SharedShape::capsule_y(0.5 * cylinder_length_m, radius_m),
-        Shape::Box { half_extents_m } => {
-            SharedShape::cuboid(half_extents_m.x, half_extents_m.y, half_extents_m.z)
-        }
+        Shape::Box { half_extents_m } => SharedShape::cuboid(half_extents_m.x, half_extents_m.y, half_extents_m.z),
     }
 }
 
@@ -99,8 +96,7 @@ impl Humanoid {
             if let (JointKind::Fixed, Some(p)) = (joint.kind, joint.parent) {
                 let owner: RigidBodyHandle = bodies[p.0];
                 let offset = offset_in_owner[p.0] + joint.attach_m;
-                colliders
-                    .push(world.insert_collider(collider_for(offset + body.attach_m), Some(owner)));
+                colliders.push(world.insert_collider(collider_for(offset + body.attach_m), Some(owner)));
                 bodies.push(owner);
                 joints.push(None);
                 offset_in_owner.push(offset);
@@ -125,12 +121,7 @@ impl Humanoid {
                         for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
                             b = b
                                 .motor_model(axis, MotorModel::ForceBased)
-                                .motor_position(
-                                    axis,
-                                    0.0,
-                                    joint.gains.kp_nm_per_rad,
-                                    joint.gains.kd_nm_s_per_rad,
-                                )
+                                .motor_position(axis, 0.0, joint.gains.kp_nm_per_rad, joint.gains.kd_nm_s_per_rad)
                                 .motor_max_force(axis, joint.torque_limit_nm);
                         }
                         b.build().into()
@@ -142,11 +133,7 @@ impl Humanoid {
                             .local_anchor2(Vec3::ZERO)
                             .contacts_enabled(false)
                             .motor_model(MotorModel::ForceBased)
-                            .motor_position(
-                                0.0,
-                                joint.gains.kp_nm_per_rad,
-                                joint.gains.kd_nm_s_per_rad,
-                            )
+                            .motor_position(0.0, joint.gains.kp_nm_per_rad, joint.gains.kd_nm_s_per_rad)
                             .motor_max_force(joint.torque_limit_nm);
                         if lim.is_limited() {
                             b = b.limits([lim.low_rad, lim.high_rad]);
@@ -154,9 +141,7 @@ impl Humanoid {
                         b.build().into()
                     }
                     JointKind::Fixed | JointKind::Root => {
-                        unreachable!(
-                            "fixed joints ride on their parent's body; only joint 0 is the root"
-                        )
+                        unreachable!("fixed joints ride on their parent's body; only joint 0 is the root")
                     }
                 };
                 world.insert_impulse_joint(bodies[p.0], handle, data)
@@ -167,9 +152,7 @@ impl Humanoid {
         world.integration_parameters.dt = (1.0 / config.sim_hz) as f32;
         world.integration_parameters.num_solver_iterations = config.substeps.max(1);
         world.integration_parameters.num_internal_pgs_iterations = config.pgs_iterations.max(1);
-        world
-            .integration_parameters
-            .num_internal_stabilization_iterations = config.stabilization_iterations.max(1);
+        world.integration_parameters.num_internal_stabilization_iterations = config.stabilization_iterations.max(1);
         world.integration_parameters.warmstart_joints = config.warmstart_joints;
         Humanoid {
             bodies,

@@ -23,12 +23,7 @@ use crate::humanoid::Humanoid;
 
 /// Sets every actuated joint's motor target from `targets` (local rotations, indexed by joint;
 /// revolute entries are rotations about z). Allocation-free.
-pub fn set_targets(
-    world: &mut PhysicsWorld,
-    humanoid: &Humanoid,
-    skeleton: &Skeleton,
-    targets: &[Quat],
-) {
+pub fn set_targets(world: &mut PhysicsWorld, humanoid: &Humanoid, skeleton: &Skeleton, targets: &[Quat]) {
     for (j, joint) in skeleton.joints.iter().enumerate() {
         let Some(handle) = humanoid.joints[j] else {
             continue;
@@ -38,11 +33,7 @@ pub fn set_targets(
             JointKind::Spherical => {
                 let q = canonical(targets[j]);
                 if let Some(ij) = world.impulse_joints.get_mut(handle, false) {
-                    for (axis, c) in [
-                        (JointAxis::AngX, q.x),
-                        (JointAxis::AngY, q.y),
-                        (JointAxis::AngZ, q.z),
-                    ] {
+                    for (axis, c) in [(JointAxis::AngX, q.x), (JointAxis::AngY, q.y), (JointAxis::AngZ, q.z)] {
                         ij.data
                             .set_motor_position(axis, 2.0 * c.clamp(-1.0, 1.0).asin(), kp, kd);
                     }
@@ -50,12 +41,8 @@ pub fn set_targets(
             }
             JointKind::Revolute => {
                 if let Some(ij) = world.impulse_joints.get_mut(handle, false) {
-                    ij.data.set_motor_position(
-                        JointAxis::AngX,
-                        revolute_angle_rad(targets[j]),
-                        kp,
-                        kd,
-                    );
+                    ij.data
+                        .set_motor_position(JointAxis::AngX, revolute_angle_rad(targets[j]), kp, kd);
                 }
             }
             JointKind::Root | JointKind::Fixed => {}

@@ -152,9 +152,7 @@ impl VecEnv {
                     reward: r,
                     outcome: o,
                     terms: t,
-                } = env
-                    .step(&actions[i * a..(i + 1) * a], obs)
-                    .map_err(|e| (i, e))?;
+                } = env.step(&actions[i * a..(i + 1) * a], obs).map_err(|e| (i, e))?;
                 *reward = r;
                 *outcome = o;
                 *terms = t;
