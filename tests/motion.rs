@@ -135,7 +135,7 @@ fn compare_of_a_clip_with_itself_is_perfect_and_with_another_is_not() {
     assert_eq!(same.mean.total, 1.0);
     assert_eq!(same.mean.lm, Some(0.0));
     assert_eq!(same.per_frame.len(), 39);
-    assert!(same.per_frame[0].motion.is_none() && same.per_frame[38].motion.is_some());
+    assert!(same.per_frame[0].terms.motion.is_none() && same.per_frame[38].terms.motion.is_some());
     let diff = reward::compare_clips(&s, &reward, &run, &walk).unwrap();
     assert!(diff.mean.total < 0.5 && diff.mean.lp > 0.5 && diff.mean.lm.unwrap() > 1.0);
 }

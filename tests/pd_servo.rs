@@ -6,10 +6,9 @@
 //! docs/sim.md); a passive ragdoll comes to rest.
 use std::sync::Arc;
 
-use glam::{Quat, Vec3};
+use glam::Quat;
 use kinematics::math::angle_between;
-use kinematics::{CharacterState, Clip, Skeleton};
-use rapier3d::prelude::RigidBodyType;
+use kinematics::{Clip, Skeleton};
 use sim::{EnvConfig, ImitationEnv};
 
 use crate::util::load;
@@ -24,17 +23,6 @@ fn held_config() -> EnvConfig {
         early_termination: false,
         ..EnvConfig::default()
     }
-}
-
-/// Places the character in `pose` with its root fixed at 2 m, everything at rest.
-fn hold_in_air(env: &mut ImitationEnv, s: &Skeleton, pose: &kinematics::Pose) {
-    let mut st = CharacterState::new(s);
-    st.pose.copy_from(pose);
-    st.pose.root_pos_world_m = Vec3::new(0.0, 2.0, 0.0);
-    st.update_world();
-    let (world, humanoid) = env.world_mut();
-    humanoid.set_state(world, &st.world);
-    world.bodies[humanoid.bodies[0]].set_body_type(RigidBodyType::Fixed, true);
 }
 
 /// Per-joint angle between the simulated local rotation and the target (rad), actuated joints only.
@@ -55,7 +43,7 @@ fn held_character_settles_on_a_walk_frame_within_3_degrees_in_half_a_second() {
     let mut obs = vec![0.0; env.observation_len()];
     env.reset_at(0.0, &mut obs);
     // From the rest pose (arms down, legs straight) to the walk frame.
-    hold_in_air(&mut env, &s, &kinematics::Pose::identity(s.num_joints()));
+    env.hold_in_air(&kinematics::Pose::identity(s.num_joints()), 2.0);
     for _ in 0..15 {
         env.step_with_targets(&frame.joint_rot_local, &mut obs);
     }
@@ -88,7 +76,7 @@ fn tracking_error(name: &str) -> (f32, f32) {
     let mut env = env_for(&s, clip, held_config());
     let mut obs = vec![0.0; env.observation_len()];
     env.reset_at(0.0, &mut obs);
-    hold_in_air(&mut env, &s, clip_copy.frame_pose(0));
+    env.hold_in_air(clip_copy.frame_pose(0), 2.0);
     let mut target = clip_copy.frame_pose(0).clone();
     let (mut sum, mut n, mut worst) = (0.0_f32, 0, 0.0_f32);
     let steps = (2.0 * clip_copy.duration_s() * 30.0) as usize;
@@ -154,20 +142,7 @@ fn joint_separation_under_random_full_range_targets_stays_below_35_mm() {
         }
         env.step(&action, &mut obs).unwrap();
         // Parent-child anchor separation, from the bodies themselves.
-        let (world, bodies) = (env.world(), &env.humanoid().bodies);
-        for (j, joint) in s
-            .joints
-            .iter()
-            .enumerate()
-            .skip(1)
-            .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
-        {
-            let p = joint.parent.unwrap().0;
-            let (bp, bc) = (&world.bodies[bodies[p]], &world.bodies[bodies[j]]);
-            let anchor_parent = bp.translation() + *bp.rotation() * joint.attach_m;
-            let sep = (anchor_parent - bc.translation()).length() * 1000.0;
-            worst_mm = worst_mm.max(sep);
-        }
+        worst_mm = worst_mm.max(env.humanoid().max_joint_separation_m(env.world(), &s) * 1000.0);
     }
     eprintln!("max joint separation under random targets: {worst_mm:.3} mm");
     assert!(worst_mm < 35.0, "joint separation {worst_mm:.3} mm");

@@ -2,8 +2,9 @@
 //!
 //! Each episode starts at a random phase (RSI, test seed) and runs the policy's mean action until it
 //! falls or `test_episode_s` passes (DeepMimic tests for 20 s). Reported: return normalised by its
-//! maximum (one per control step), mean joint-position error against the reference in mm, time to
-//! the fall, and the fraction of episodes that did not fall.
+//! maximum (one per control step), mean joint-position error against the reference in mm (world
+//! frame, with the reference re-anchored to the character each cycle, so root drift within a cycle
+//! counts), time to the fall, and the fraction of episodes that did not fall.
 
 use std::sync::Arc;
 

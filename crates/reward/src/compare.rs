@@ -18,31 +18,15 @@ pub struct FrameComparison {
     pub frame: usize,
     /// Its time (s).
     pub time_s: f64,
-    /// Pose reward.
-    pub pose: f32,
-    /// Velocity reward.
-    pub velocity: f32,
-    /// End-effector reward.
-    pub end_effector: f32,
-    /// Root reward.
-    pub root: f32,
-    /// COM reward.
-    pub com: f32,
-    /// Motion reward (`null` before `t >= T`).
-    pub motion: Option<f32>,
-    /// Total reward.
-    pub total: f32,
-    /// `L_P` (m).
-    pub lp: f32,
-    /// `L_R` (rad).
-    pub lr: f32,
-    /// `L_M` (m), `null` before `t >= T`.
-    pub lm: Option<f32>,
+    /// Every term and loss at this frame.
+    #[serde(flatten)]
+    pub terms: ComparedTerms,
 }
 
-/// Means over frames (`motion` and `lm` over the frames where they are active).
+/// Reward terms and losses of a comparison, for one frame or as means over frames (`motion` and
+/// `lm` are `null` where the motion term is inactive, before `t >= T`; means take the active frames).
 #[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct MeanTerms {
+pub struct ComparedTerms {
     /// Pose reward.
     pub pose: f32,
     /// Velocity reward.
@@ -53,7 +37,7 @@ pub struct MeanTerms {
     pub root: f32,
     /// COM reward.
     pub com: f32,
-    /// Motion reward, `null` if never active.
+    /// Motion reward.
     pub motion: Option<f32>,
     /// Total reward.
     pub total: f32,
@@ -61,7 +45,7 @@ pub struct MeanTerms {
     pub lp: f32,
     /// `L_R` (rad).
     pub lr: f32,
-    /// `L_M` (m), `null` if never active.
+    /// `L_M` (m).
     pub lm: Option<f32>,
 }
 
@@ -75,7 +59,7 @@ pub struct Comparison {
     /// Motion window `T` (s).
     pub window_s: f64,
     /// Means over frames.
-    pub mean: MeanTerms,
+    pub mean: ComparedTerms,
     /// Every frame.
     pub per_frame: Vec<FrameComparison>,
 }
@@ -100,25 +84,27 @@ pub fn compare_clips(
         per_frame.push(FrameComparison {
             frame,
             time_s: t,
-            pose: terms.pose,
-            velocity: terms.velocity,
-            end_effector: terms.end_effector,
-            root: terms.root,
-            com: terms.com,
-            motion: terms.motion,
-            total: terms.total,
-            lp: keypoint_loss(&sa, &sb, &reward.motion().keypoints),
-            lr: rotation_loss(&sa, &sb, skeleton),
-            lm: terms.errors.motion.map(|m| m.l_m),
+            terms: ComparedTerms {
+                pose: terms.pose,
+                velocity: terms.velocity,
+                end_effector: terms.end_effector,
+                root: terms.root,
+                com: terms.com,
+                motion: terms.motion,
+                total: terms.total,
+                lp: keypoint_loss(&sa, &sb, &reward.motion().keypoints),
+                lr: rotation_loss(&sa, &sb, skeleton),
+                lm: terms.errors.motion.map(|m| m.l_m),
+            },
         });
     }
     let n = per_frame.len() as f32;
-    let mean = |f: fn(&FrameComparison) -> f32| per_frame.iter().map(f).sum::<f32>() / n;
-    let mean_opt = |f: fn(&FrameComparison) -> Option<f32>| {
-        let v: Vec<f32> = per_frame.iter().filter_map(f).collect();
+    let mean = |f: fn(&ComparedTerms) -> f32| per_frame.iter().map(|p| f(&p.terms)).sum::<f32>() / n;
+    let mean_opt = |f: fn(&ComparedTerms) -> Option<f32>| {
+        let v: Vec<f32> = per_frame.iter().filter_map(|p| f(&p.terms)).collect();
         (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
     };
-    let mean = MeanTerms {
+    let mean = ComparedTerms {
         pose: mean(|f| f.pose),
         velocity: mean(|f| f.velocity),
         end_effector: mean(|f| f.end_effector),

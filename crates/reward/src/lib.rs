@@ -33,7 +33,7 @@ pub mod motion_encoding;
 pub mod terms;
 
 pub use batch::RewardBatch;
-pub use compare::{Comparison, FrameComparison, MeanTerms, compare_clips};
+pub use compare::{ComparedTerms, Comparison, FrameComparison, compare_clips};
 pub use config::{
     ComQuantity, EndEffectorAggregation, JointAggregation, Keypoints, MotionEncodingConfig, Operator, Preset,
     RewardConfig, RootErrorWeights, TermScales, TermWeights,

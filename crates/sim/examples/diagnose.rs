@@ -2,10 +2,8 @@
 //! `cargo run --release -p sim --example diagnose -- spinkick`
 use std::sync::Arc;
 
-use glam::Vec3;
 use kinematics::math::{angle_between, revolute_angle_rad};
-use kinematics::{CharacterState, Clip, ClipOptions, JointKind, humanoid3d};
-use rapier3d::prelude::RigidBodyType;
+use kinematics::{Clip, ClipOptions, JointKind, humanoid3d};
 use sim::{EnvConfig, ImitationEnv, SimConfig};
 
 fn main() {
@@ -29,15 +27,7 @@ fn main() {
     let mut env = ImitationEnv::new(Arc::new(s.clone()), Arc::new(clip.clone()), config, 1, 0).unwrap();
     let mut obs = vec![0.0; env.observation_len()];
     env.reset_at(0.0, &mut obs);
-    let mut st = CharacterState::new(&s);
-    st.pose.copy_from(clip.frame_pose(0));
-    st.pose.root_pos_world_m = Vec3::new(0.0, 2.0, 0.0);
-    st.update_world();
-    {
-        let (world, h) = env.world_mut();
-        h.set_state(world, &st.world);
-        world.bodies[h.bodies[0]].set_body_type(RigidBodyType::Fixed, true);
-    }
+    env.hold_in_air(clip.frame_pose(0), 2.0);
     let mut target = clip.frame_pose(0).clone();
     let mut sum = vec![0.0_f32; s.num_joints()];
     let mut max = vec![0.0_f32; s.num_joints()];

@@ -4,10 +4,8 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use glam::Vec3;
 use kinematics::math::angle_between;
-use kinematics::{CharacterState, Clip, ClipOptions, humanoid3d};
-use rapier3d::prelude::RigidBodyType;
+use kinematics::{Clip, ClipOptions, humanoid3d};
 use sim::{EnvConfig, ImitationEnv, SimConfig};
 
 fn main() {
@@ -100,12 +98,7 @@ fn main() {
         .unwrap();
         env.reset_at(0.3, &mut obs);
         if held {
-            let mut st = CharacterState::new(&s);
-            st.pose.root_pos_world_m = Vec3::new(0.0, 2.0, 0.0);
-            st.update_world();
-            let (world, h) = env.world_mut();
-            h.set_state(world, &st.world);
-            world.bodies[h.bodies[0]].set_body_type(RigidBodyType::Fixed, true);
+            env.hold_in_air(&kinematics::Pose::identity(s.num_joints()), 2.0);
         }
         let space = env.action_space().clone();
         let mut action = vec![0.0_f32; space.len()];
@@ -119,17 +112,7 @@ fn main() {
                 *a = d.low + ((state >> 40) as f32 / (1u64 << 24) as f32) * (d.high - d.low);
             }
             env.step(&action, &mut obs).unwrap();
-            let (world, bodies) = (env.world(), &env.humanoid().bodies);
-            for (j, joint) in s
-                .joints
-                .iter()
-                .enumerate()
-                .skip(1)
-                .filter(|(_, j)| j.kind != kinematics::JointKind::Fixed)
-            {
-                let (bp, bc) = (&world.bodies[bodies[joint.parent.unwrap().0]], &world.bodies[bodies[j]]);
-                worst = worst.max((bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length());
-            }
+            worst = worst.max(env.humanoid().max_joint_separation_m(env.world(), &s));
         }
         let mut track = |clip: &Arc<Clip>| {
             let mut env = ImitationEnv::new(
@@ -146,15 +129,7 @@ fn main() {
             )
             .unwrap();
             env.reset_at(0.0, &mut obs);
-            let mut st = CharacterState::new(&s);
-            st.pose.copy_from(clip.frame_pose(0));
-            st.pose.root_pos_world_m = Vec3::new(0.0, 2.0, 0.0);
-            st.update_world();
-            {
-                let (world, h) = env.world_mut();
-                h.set_state(world, &st.world);
-                world.bodies[h.bodies[0]].set_body_type(RigidBodyType::Fixed, true);
-            }
+            env.hold_in_air(clip.frame_pose(0), 2.0);
             let mut target = clip.frame_pose(0).clone();
             let (mut sum, mut n) = (0.0_f32, 0);
             for i in 1..=(2.0 * clip.duration_s() * 30.0) as usize {

@@ -272,6 +272,18 @@ impl ImitationEnv {
         self.rng.set_word_pos(pos);
     }
 
+    /// Puts the character in `pose` at rest with its root body fixed at `height_m` above the origin
+    /// (for servo tests and diagnostics: the PD servos then act against gravity alone). The next
+    /// reset frees it again.
+    pub fn hold_in_air(&mut self, pose: &kinematics::Pose, height_m: f32) {
+        let mut st = CharacterState::new(&self.skeleton);
+        st.pose.copy_from(pose);
+        st.pose.root_pos_world_m = Vec3::new(0.0, height_m, 0.0);
+        st.update_world();
+        self.humanoid.set_state(&mut self.world, &st.world);
+        self.world.bodies[self.humanoid.bodies[0]].set_body_type(rapier3d::prelude::RigidBodyType::Fixed, true);
+    }
+
     /// Sets the time limit of the current and later episodes (s): a curriculum hook.
     pub fn set_time_limit_s(&mut self, limit_s: f64) {
         self.time_limit_s = limit_s;

@@ -258,6 +258,22 @@ impl Humanoid {
         }
     }
 
+    /// Largest distance (m) between a joint's anchor on its parent body and the child body's origin:
+    /// how far the impulse joints have stretched. Fixed joints share their parent's body and count 0.
+    #[must_use]
+    pub fn max_joint_separation_m(&self, world: &PhysicsWorld, skeleton: &Skeleton) -> f32 {
+        let mut worst = 0.0_f32;
+        for (j, joint) in skeleton.joints.iter().enumerate() {
+            let Some(p) = joint.parent else { continue };
+            if self.bodies[j] == self.bodies[p.0] {
+                continue;
+            }
+            let (bp, bc) = (&world.bodies[self.bodies[p.0]], &world.bodies[self.bodies[j]]);
+            worst = worst.max((bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length());
+        }
+        worst
+    }
+
     /// Joint kinds, by joint id.
     #[must_use]
     pub fn kinds(&self) -> &[JointKind] {
