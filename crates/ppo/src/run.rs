@@ -162,6 +162,12 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
     bar.set_position(trainer.samples);
     let started = std::time::Instant::now();
     let start_samples = trainer.samples;
+    // Wall time continues across resumes (samples/s is this session's).
+    let wall_offset = if resume {
+        read_column(&out.join("metrics.csv"), "wall_s").ok().and_then(|v| v.last().map(|p| p.1)).unwrap_or(0.0)
+    } else {
+        0.0
+    };
     let mut last_test = f64::NAN;
     while trainer.samples < config.samples && !stop.load(Ordering::SeqCst) {
         if config.curriculum {
@@ -179,8 +185,9 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
             test = (e.mean_return, e.normalized_return);
             last_test = e.normalized_return;
         }
-        let wall = started.elapsed().as_secs_f64();
-        let sps = (trainer.samples - start_samples) as f64 / wall.max(1e-9);
+        let session_s = started.elapsed().as_secs_f64();
+        let wall = wall_offset + session_s;
+        let sps = (trainer.samples - start_samples) as f64 / session_s.max(1e-9);
         let row = [
             s.iteration as f64,
             s.samples as f64,
