@@ -108,7 +108,8 @@ pub fn curriculum_time_limit_s(samples: u64, anneal_samples: u64, end_s: f64) ->
     0.5 + f * (end_s - 0.5)
 }
 
-/// Evaluates a trainer's deterministic policy.
+/// Evaluates a trainer's deterministic policy. The test return is always DeepMimic's imitation reward
+/// of the run's preset **without** the motion term, so runs with and without it are measured alike.
 pub fn evaluate_trainer(
     trainer: &Trainer<ImitationVecEnv>,
     skeleton: &Arc<Skeleton>,
@@ -116,10 +117,12 @@ pub fn evaluate_trainer(
     episodes: usize,
 ) -> anyhow::Result<Evaluation> {
     let c = &trainer.config;
+    let mut env = env_config(c);
+    env.reward = env.reward.with_motion(false);
     evaluate(
         skeleton,
         clip,
-        &env_config(c),
+        &env,
         c.test_episode_s,
         episodes,
         c.seed ^ 0x7e57,
@@ -164,7 +167,10 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
     let start_samples = trainer.samples;
     // Wall time continues across resumes (samples/s is this session's).
     let wall_offset = if resume {
-        read_column(&out.join("metrics.csv"), "wall_s").ok().and_then(|v| v.last().map(|p| p.1)).unwrap_or(0.0)
+        read_column(&out.join("metrics.csv"), "wall_s")
+            .ok()
+            .and_then(|v| v.last().map(|p| p.1))
+            .unwrap_or(0.0)
     } else {
         0.0
     };
