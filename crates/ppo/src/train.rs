@@ -182,12 +182,7 @@ impl<E: VecEnvironment> Trainer<E> {
             let o = &mut obs[rows.start * d_obs..rows.end * d_obs];
             o.copy_from_slice(self.envs.observations());
             self.normalizer.apply(o);
-            let x = tensor2(o, n, d_obs, &inference);
-            let mu = to_vec(actor_inf.mean.forward(x.clone()));
-            let v = to_vec(critic_inf.forward(x));
-            for (i, vi) in v.iter().enumerate() {
-                values[rows.start + i] = self.value.offset + self.value.scale * vi;
-            }
+            let mu = to_vec(actor_inf.mean.forward(tensor2(o, n, d_obs, &inference)));
             for i in 0..n {
                 let mut sq = 0.0_f32;
                 for k in 0..d_act {
@@ -218,8 +213,18 @@ impl<E: VecEnvironment> Trainer<E> {
                 endings[idx] = e;
             }
         }
-        // ── Bootstrap values ──────────────────────────────────────────────────────────────────
+        // ── Values and bootstrap ──────────────────────────────────────────────────────────────
+        // The critic runs once over the whole rollout in large batches (3× the throughput of one
+        // small batch per step, see the policy_forward benchmark), not inside the step loop.
         let tick = std::time::Instant::now();
+        const VALUE_BATCH: usize = 1024;
+        for start in (0..total).step_by(VALUE_BATCH) {
+            let end = (start + VALUE_BATCH).min(total);
+            let x = tensor2(&obs[start * d_obs..end * d_obs], end - start, d_obs, &inference);
+            for (v, vi) in values[start..end].iter_mut().zip(to_vec(critic_inf.forward(x))) {
+                *v = self.value.offset + self.value.scale * vi;
+            }
+        }
         for t in 0..t_max.saturating_sub(1) {
             for i in 0..n {
                 next_values[t * n + i] = values[(t + 1) * n + i];
