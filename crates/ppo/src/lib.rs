@@ -9,6 +9,21 @@
 //! - [`train`]: the loop, top to bottom; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
 //!
+//! # Backend
+//! Burn 0.22 with the pure-Rust `flex` CPU backend (no system libraries; `ndarray` would double the
+//! build and is slower at small batches, `../shared/docs/rust-stack.md` §3). Rollouts use it too:
+//! `cargo bench --bench policy_forward` on this project's 2-core machine gives, for DeepMimic's
+//! 197-1024-512-36 actor, Burn 74 µs vs a plain f32 forward 61 µs at batch 1, but 556 µs vs 940 µs at
+//! batch 16 (one control step of the default 16 environments) and 1.76 ms vs 4.46 ms at batch 64. The
+//! rollout makes one batched actor forward per control step and evaluates the critic once per
+//! iteration in batches of 1024.
+//!
+//! # Differences from DeepMimic's learner, on purpose
+//! Adam instead of momentum SGD by default (SGD is `optimizer = { kind = "sgd", momentum = 0.9 }`),
+//! every step is stochastic (no exploration-rate anneal from 1 to 0.2), every iteration starts from
+//! fresh resets (so resumed runs are exact; a segment still running at its end is bootstrapped), and
+//! test returns never include the motion term.
+//!
 //! Not for: simulation (that is `sim`) or drawing characters (`viewer`).
 #![deny(missing_docs)]
 
