@@ -87,20 +87,16 @@ impl Normalizer {
             }
             return;
         }
-        let inv_std: Vec<f32> = self
-            .m2
-            .iter()
-            .map(|m2| (1.0 / (m2 / self.count).sqrt().max(self.std_floor)) as f32)
-            .collect();
-        let mean: Vec<f32> = self.mean.iter().map(|&m| m as f32).collect();
-        for row in rows.chunks_exact_mut(dim) {
-            for ((x, m), s) in row.iter_mut().zip(&mean).zip(&inv_std) {
-                *x = (*x - m) * s;
-            }
-            for &(i, offset, scale) in &self.fixed {
-                // Overwrites the learned transform for this dimension.
-                let raw = row[i] / inv_std[i] + mean[i];
-                row[i] = (raw - offset) * scale;
+        // Column by column, so nothing is allocated (this runs at every control step of a rollout).
+        for i in 0..dim {
+            let mean = self.mean[i] as f32;
+            let inv_std = (1.0 / (self.m2[i] / self.count).sqrt().max(self.std_floor)) as f32;
+            let fixed = self.fixed.iter().find(|f| f.0 == i);
+            for row in rows.chunks_exact_mut(dim) {
+                row[i] = match fixed {
+                    Some(&(_, offset, scale)) => (row[i] - offset) * scale,
+                    None => (row[i] - mean) * inv_std,
+                };
             }
         }
     }
