@@ -2,7 +2,7 @@
 //! iterations): a held character settles on a walk frame within 3° in 0.5 s (measured 2.6°, right
 //! shoulder); it tracks the walk and spinkick clips with a bounded mean joint error (measured 5.4° and
 //! 17.1°; 5.2° and 15.7° at 600 Hz × 2, the rest is the servos' kd/kp = 0.1 s lag); joints stay within
-//! a stated separation under violent random targets (measured 28.7 mm: the 1 mm is NOT met, see
+//! 1 mm of their anchors under violent random targets (joint projection; 28.7 mm without it, see
 //! docs/sim.md); a passive ragdoll comes to rest.
 use std::sync::Arc;
 
@@ -115,24 +115,18 @@ fn held_character_tracks_walk_and_spinkick() {
     );
 }
 
-#[test]
-fn joint_separation_under_random_full_range_targets_stays_below_35_mm() {
+/// Random full-range actions for `steps` control steps from walk at 0.3 s; returns the worst
+/// persisting anchor separation and the worst per-step solver stretch before projection (mm).
+fn flail(config: EnvConfig, steps: usize) -> (f32, f32) {
     let (s, walk) = load("walk");
-    let mut env = env_for(
-        &s,
-        walk,
-        EnvConfig {
-            early_termination: false,
-            ..held_config()
-        },
-    );
+    let mut env = env_for(&s, walk, config);
     let mut obs = vec![0.0; env.observation_len()];
     env.reset_at(0.3, &mut obs);
     let mut action = vec![0.0_f32; env.action_len()];
     let mut state = 12345_u64;
-    let mut worst_mm = 0.0_f32;
+    let (mut worst_mm, mut stretch_mm) = (0.0_f32, 0.0_f32);
     let space = env.action_space().clone();
-    for _ in 0..90 {
+    for _ in 0..steps {
         for (a, d) in action.iter_mut().zip(&space.dims) {
             state = state
                 .wrapping_mul(6364136223846793005)
@@ -140,12 +134,30 @@ fn joint_separation_under_random_full_range_targets_stays_below_35_mm() {
             let u = (state >> 40) as f32 / (1u64 << 24) as f32;
             *a = d.low + u * (d.high - d.low);
         }
-        env.step(&action, &mut obs).unwrap();
+        let r = env.step(&action, &mut obs).unwrap();
+        assert_ne!(r.outcome, sim::StepOutcome::Diverged, "flailing blew the simulation up");
         // Parent-child anchor separation, from the bodies themselves.
         worst_mm = worst_mm.max(env.humanoid().max_joint_separation_m(env.world(), &s) * 1000.0);
+        stretch_mm = stretch_mm.max(env.solver_stretch_m() * 1000.0);
     }
-    eprintln!("max joint separation under random targets: {worst_mm:.3} mm");
-    assert!(worst_mm < 35.0, "joint separation {worst_mm:.3} mm");
+    (worst_mm, stretch_mm)
+}
+
+#[test]
+fn joint_separation_under_random_full_range_targets_stays_below_1_mm() {
+    let config = EnvConfig {
+        early_termination: false,
+        ..held_config()
+    };
+    let (worst_mm, stretch_mm) = flail(config.clone(), 90);
+    eprintln!("random targets: separation {worst_mm:.4} mm; solver stretch before projection {stretch_mm:.2} mm");
+    assert!(worst_mm < 1.0, "joint separation {worst_mm:.3} mm");
+    // Projection does real work here: without it the joints stretch by centimetres.
+    let mut off = config;
+    off.sim.joint_projection = false;
+    let (unprojected_mm, _) = flail(off, 90);
+    eprintln!("without projection: separation {unprojected_mm:.2} mm");
+    assert!(unprojected_mm > 10.0, "{unprojected_mm} mm");
 }
 
 #[test]

@@ -60,39 +60,79 @@ impl MetricsWriter {
     }
 }
 
+/// A whole `metrics.csv`: its header and one row of numbers per iteration (`NaN` for an empty cell).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MetricsTable {
+    /// Column names, in file order.
+    pub columns: Vec<String>,
+    /// Rows; each has `columns.len()` values.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl MetricsTable {
+    /// Reads `path`. A row being written while we read (the last line without its newline) is
+    /// skipped; any other malformed row is an error naming the file and the row.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let complete = text.ends_with('\n');
+        let mut lines = text.lines().peekable();
+        let columns: Vec<String> = lines
+            .next()
+            .ok_or_else(|| format!("{}: empty", path.display()))?
+            .split(',')
+            .map(str::to_owned)
+            .collect();
+        let mut rows = Vec::new();
+        let mut i = 1;
+        while let Some(line) = lines.next() {
+            i += 1;
+            let last = lines.peek().is_none();
+            let cells: Vec<&str> = line.split(',').collect();
+            let parsed: Result<Vec<f64>, _> = cells
+                .iter()
+                .map(|c| if c.is_empty() { Ok(f64::NAN) } else { c.parse::<f64>() })
+                .collect();
+            match parsed {
+                Ok(row) if row.len() == columns.len() => rows.push(row),
+                _ if last && !complete => {}
+                Ok(row) => {
+                    return Err(format!(
+                        "{}: row {i} has {} cells, expected {}",
+                        path.display(),
+                        row.len(),
+                        columns.len()
+                    ));
+                }
+                Err(e) => return Err(format!("{}: row {i}: {e}", path.display())),
+            }
+        }
+        Ok(MetricsTable { columns, rows })
+    }
+
+    /// Index of the column called `name`.
+    #[must_use]
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// `(x, y)` pairs of two columns, skipping rows where either is empty.
+    pub fn pairs(&self, x: &str, y: &str) -> Result<Vec<(f64, f64)>, String> {
+        let find = |name: &str| self.column_index(name).ok_or_else(|| format!("no column {name:?}"));
+        let (xi, yi) = (find(x)?, find(y)?);
+        Ok(self
+            .rows
+            .iter()
+            .filter(|r| r[xi].is_finite() && r[yi].is_finite())
+            .map(|r| (r[xi], r[yi]))
+            .collect())
+    }
+}
+
 /// Reads `(samples, value)` pairs of `column` from a `metrics.csv`, skipping empty cells.
 pub fn read_column(path: &Path, column: &str) -> Result<Vec<(f64, f64)>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .ok_or_else(|| format!("{}: empty", path.display()))?
-        .split(',')
-        .collect();
-    let find = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .ok_or_else(|| format!("{}: no column {name:?}", path.display()))
-    };
-    let (xs, ys) = (find("samples")?, find(column)?);
-    let mut out = Vec::new();
-    for (i, line) in lines.enumerate() {
-        let cells: Vec<&str> = line.split(',').collect();
-        if cells.len() != header.len() {
-            return Err(format!(
-                "{}: row {} has {} cells, expected {}",
-                path.display(),
-                i + 2,
-                cells.len(),
-                header.len()
-            ));
-        }
-        if let (Ok(x), Ok(y)) = (cells[xs].parse::<f64>(), cells[ys].parse::<f64>()) {
-            out.push((x, y));
-        }
-    }
-    Ok(out)
+    MetricsTable::read(path)?
+        .pairs("samples", column)
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// An SVG line plot of several named series (x = samples).

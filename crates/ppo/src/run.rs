@@ -262,17 +262,49 @@ fn write_plot(out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Loads a checkpoint (a file, or a run directory holding one) and evaluates it.
-pub fn evaluate_run(path: &Path, episodes: usize) -> anyhow::Result<Evaluation> {
+/// A trained policy loaded from a checkpoint, with the character and clip it was trained on.
+pub struct LoadedRun {
+    /// The checkpoint file that was read.
+    pub checkpoint: PathBuf,
+    /// Its header (configuration, sample and iteration counters).
+    pub header: checkpoint::Header,
+    /// The restored trainer; [`Trainer::act_deterministic`] is the policy.
+    pub trainer: Trainer<ImitationVecEnv>,
+    /// The character.
+    pub skeleton: Arc<Skeleton>,
+    /// The clip the run imitates.
+    pub clip: Arc<Clip>,
+}
+
+/// Loads a checkpoint: a file, or a run directory holding one (`checkpoint.mimic`).
+pub fn load_run(path: &Path) -> anyhow::Result<LoadedRun> {
     let file = if path.is_dir() {
         path.join(CHECKPOINT)
     } else {
         path.to_owned()
     };
+    if !file.is_file() {
+        bail!(
+            "{}: no checkpoint there (expected a run directory or a .mimic file)",
+            file.display()
+        );
+    }
     let (header, _) = checkpoint::read(&file)?;
     let (mut trainer, skeleton, clip) = build_trainer(&header.config)?;
     checkpoint::restore(&mut trainer, &file)?;
-    evaluate_trainer(&trainer, &skeleton, &clip, episodes)
+    Ok(LoadedRun {
+        checkpoint: file,
+        header,
+        trainer,
+        skeleton,
+        clip,
+    })
+}
+
+/// Loads a checkpoint (a file, or a run directory holding one) and evaluates it.
+pub fn evaluate_run(path: &Path, episodes: usize) -> anyhow::Result<Evaluation> {
+    let run = load_run(path)?;
+    evaluate_trainer(&run.trainer, &run.skeleton, &run.clip, episodes)
 }
 
 /// Overlays `column` of several runs on one SVG.

@@ -31,6 +31,14 @@ pub struct SimConfig {
     pub friction: f32,
     /// Gravity along -y (m/s²). DeepMimic: 9.8.
     pub gravity_m_per_s2: f32,
+    /// After every physics step, move each child body whose joint has stretched more than
+    /// `joint_tolerance_m` back towards its parent's anchor until it is within it (tree order, root
+    /// first), keeping rotations and velocities: the impulse joints' stretch is bounded, as in
+    /// DeepMimic's reduced-coordinate Bullet multibody where joints cannot separate at all. Default
+    /// on (`docs/sim.md`, "Joint projection").
+    pub joint_projection: bool,
+    /// Joint stretch left alone by the projection (m). Default 0.5 mm.
+    pub joint_tolerance_m: f32,
 }
 
 impl Default for SimConfig {
@@ -44,6 +52,8 @@ impl Default for SimConfig {
             control_hz: 30.0,
             friction: 0.9,
             gravity_m_per_s2: 9.8,
+            joint_projection: true,
+            joint_tolerance_m: 0.0005,
         }
     }
 }

@@ -118,6 +118,8 @@ pub struct ImitationEnv {
     ref_offset_m: Vec3,
     cycle: i64,
     counts: EpisodeCounts,
+    /// Largest joint stretch the solver left during the last control step, before projection (m).
+    stretch_m: f32,
 }
 
 impl ImitationEnv {
@@ -178,6 +180,7 @@ impl ImitationEnv {
             ref_offset_m: Vec3::ZERO,
             cycle: 0,
             counts: EpisodeCounts::default(),
+            stretch_m: 0.0,
         })
     }
 
@@ -289,6 +292,25 @@ impl ImitationEnv {
         self.time_limit_s = limit_s;
     }
 
+    /// Largest parent-child anchor separation the constraint solver left in any physics step of the
+    /// last control step, measured before joint projection removed it (m; 0 with projection off,
+    /// where [`Humanoid::max_joint_separation_m`] on the world gives the persisting separation).
+    #[must_use]
+    pub fn solver_stretch_m(&self) -> f32 {
+        self.stretch_m
+    }
+
+    /// Applies an impulse (N·s, world frame) at the centre of mass of joint `body`'s rigid body (a
+    /// fixed joint's body is its parent's): a push, as in DeepMimic's viewer. Out-of-range ids and
+    /// non-finite impulses are ignored.
+    pub fn apply_impulse(&mut self, body: usize, impulse_world_n_s: Vec3) {
+        if let Some(&h) = self.humanoid.bodies.get(body)
+            && impulse_world_n_s.is_finite()
+        {
+            self.world.bodies[h].apply_impulse(impulse_world_n_s, true);
+        }
+    }
+
     /// Starts an episode at a random phase (or phase 0 if `random_start` is off) and writes the first
     /// observation.
     pub fn reset(&mut self, obs: &mut [f32]) {
@@ -359,8 +381,16 @@ impl ImitationEnv {
         set_targets(&mut self.world, &self.humanoid, skeleton, &self.targets);
         let steps = self.config.sim.steps_per_control();
         let mut fell = false;
+        self.stretch_m = 0.0;
         for _ in 0..steps {
             self.world.step();
+            if self.config.sim.joint_projection {
+                self.stretch_m = self
+                    .stretch_m
+                    .max(self.humanoid.max_joint_separation_m(&self.world, &self.skeleton));
+                self.humanoid
+                    .project_joints(&mut self.world, self.config.sim.joint_tolerance_m);
+            }
             if self.config.early_termination && self.touches_ground() {
                 fell = true;
                 break;

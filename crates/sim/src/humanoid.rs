@@ -39,6 +39,8 @@ pub struct Humanoid {
     pub ground: ColliderHandle,
     kinds: Vec<JointKind>,
     parents: Vec<usize>,
+    /// For each joint with its own rigid body: (parent's rigid body, anchor in that body's frame).
+    anchors: Vec<Option<(RigidBodyHandle, Vec3)>>,
 }
 
 /// Rapier shape of a skeleton body.
@@ -78,6 +80,7 @@ impl Humanoid {
         // Offset of each joint from the origin of the rigid body that carries it (non-zero only for
         // fixed joints, which ride on an ancestor's body; frames are parallel).
         let mut offset_in_owner: Vec<Vec3> = Vec::with_capacity(n);
+        let mut anchors = Vec::with_capacity(n);
         for (j, (joint, body)) in skeleton.joints.iter().zip(&skeleton.bodies).enumerate() {
             let collider_for = |translation: Vec3| {
                 ColliderBuilder::new(shared_shape(&body.shape))
@@ -99,10 +102,16 @@ impl Humanoid {
                 colliders.push(world.insert_collider(collider_for(offset + body.attach_m), Some(owner)));
                 bodies.push(owner);
                 joints.push(None);
+                anchors.push(None);
                 offset_in_owner.push(offset);
                 continue;
             }
             offset_in_owner.push(Vec3::ZERO);
+            anchors.push(
+                joint
+                    .parent
+                    .map(|p| (bodies[p.0], offset_in_owner[p.0] + joint.attach_m)),
+            );
             let rb = RigidBodyBuilder::dynamic()
                 .translation(rest.joint_pos_world_m[j].into())
                 .can_sleep(false)
@@ -166,6 +175,31 @@ impl Humanoid {
                 .enumerate()
                 .map(|(i, j)| j.parent.map_or(i, |p| p.0))
                 .collect(),
+            anchors,
+        }
+    }
+
+    /// Joint projection: wherever a child body's origin is more than `tolerance_m` from its parent's
+    /// anchor, moves it along the gap until it is `tolerance_m` away (root first, so chains stay
+    /// exact). Rotations and all velocities are kept: only the position error the impulse joints left
+    /// is removed, and a stretch within the tolerance (a body at rest under gravity) is left to the
+    /// solver so resting contacts are not disturbed. Projecting velocities as well, so that the anchor
+    /// moves with the parent, discards part of every contact impulse on the feet and was measured to
+    /// make a trained walk fall within 2.4 s (`docs/sim.md`). See `SimConfig::joint_projection`.
+    pub fn project_joints(&self, world: &mut PhysicsWorld, tolerance_m: f32) {
+        for (j, anchor) in self.anchors.iter().enumerate() {
+            let Some((parent, anchor_m)) = *anchor else { continue };
+            let bp = &world.bodies[parent];
+            let target = bp.translation() + *bp.rotation() * anchor_m;
+            let child = &mut world.bodies[self.bodies[j]];
+            let gap = child.translation() - target;
+            let d = gap.length();
+            if !d.is_finite() {
+                return; // a blown-up state is reported by the divergence check, not hidden here
+            }
+            if d > tolerance_m {
+                child.set_translation(target + gap * (tolerance_m / d), false);
+            }
         }
     }
 

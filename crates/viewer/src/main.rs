@@ -1,0 +1,109 @@
+//! `viewer`: the mimic viewer. With no arguments it plays the walk clip.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, bail};
+use clap::Parser;
+use viewer::screenshot::ScriptedApp;
+use viewer::{Mode, ViewerApp, ViewerOptions};
+
+/// Watch motion clips, trained policies and training curves.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Clip to play: a shipped name (walk, spinkick, …) or a clip file.
+    #[arg(long)]
+    clip: Option<String>,
+    /// Run directory (or checkpoint file) to load: its policy plays in policy mode and its curves
+    /// show in training mode. Repeat it to overlay several runs' curves (the first one's policy plays).
+    #[arg(long)]
+    run: Vec<PathBuf>,
+    /// Mode to open in (default: policy with --run, clip otherwise).
+    #[arg(long, value_enum)]
+    mode: Option<Mode>,
+    /// Clip mode: start paused at this clip time (s). Policy mode: run the policy this long, then pause.
+    #[arg(long)]
+    time: Option<f64>,
+    /// Policy mode: phase in [0, 1] that episodes start from.
+    #[arg(long)]
+    phase: Option<f64>,
+    /// Folder whose run directories training mode lists.
+    #[arg(long, default_value = "runs")]
+    runs_dir: PathBuf,
+    /// Render one frame into this PNG file and exit (under a display or `xvfb-run`).
+    #[arg(long)]
+    screenshot: Option<PathBuf>,
+    /// Play continuously for this many frames, print the frame rate, then exit (or take the
+    /// screenshot).
+    #[arg(long, value_name = "N")]
+    measure_frames: Option<u32>,
+    /// Graphics backend: `glow` (OpenGL, default: the fastest on software renderers) or `wgpu`.
+    #[arg(long, value_enum, default_value = "glow")]
+    renderer: Backend,
+    /// Window size in points, `WIDTHxHEIGHT`.
+    #[arg(long, default_value = "1120x700")]
+    size: String,
+}
+
+/// Graphics backends the viewer is built with.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum Backend {
+    /// OpenGL through glow.
+    Glow,
+    /// wgpu (Vulkan, GL, Metal or DX12).
+    Wgpu,
+}
+
+fn parse_size(s: &str) -> anyhow::Result<[f32; 2]> {
+    let (w, h) = s
+        .split_once('x')
+        .with_context(|| format!("--size {s:?}: expected WIDTHxHEIGHT, e.g. 1280x800"))?;
+    let (w, h): (f32, f32) = (w.trim().parse()?, h.trim().parse()?);
+    if !(w >= 200.0 && h >= 150.0) {
+        bail!("--size {s:?}: at least 200x150");
+    }
+    Ok([w, h])
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let size = parse_size(&args.size)?;
+    let options = ViewerOptions {
+        clip: args.clip,
+        runs: args.run,
+        mode: args.mode,
+        time_s: args.time,
+        phase: args.phase,
+        runs_root: Some(args.runs_dir),
+        no_error_colours: false,
+    };
+    let app = ViewerApp::new(&options);
+    let native = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size(size)
+            .with_title("mimic viewer"),
+        renderer: match args.renderer {
+            Backend::Glow => eframe::Renderer::Glow,
+            Backend::Wgpu => eframe::Renderer::Wgpu,
+        },
+        ..Default::default()
+    };
+    if args.screenshot.is_none() && args.measure_frames.is_none() {
+        return eframe::run_native("mimic viewer", native, Box::new(|_cc| Ok(Box::new(app))))
+            .map_err(|e| anyhow::anyhow!("cannot open a window: {e}"));
+    }
+    let scripted = ScriptedApp::new(app, args.screenshot.clone(), args.measure_frames.unwrap_or(0));
+    let outcome = scripted.outcome.clone();
+    eframe::run_native("mimic viewer", native, Box::new(|_cc| Ok(Box::new(scripted))))
+        .map_err(|e| anyhow::anyhow!("cannot open a window (without a display, run under `xvfb-run -a`): {e}"))?;
+    let result = outcome.lock().ok().and_then(|mut o| o.take());
+    match (result, args.screenshot) {
+        (Some(Ok(())), Some(path)) => {
+            eprintln!("viewer: wrote {}", path.display());
+            Ok(())
+        }
+        (Some(Ok(())), None) => Ok(()),
+        (Some(Err(e)), _) => bail!("screenshot: {e}"),
+        (None, _) => bail!("the window closed before the script finished"),
+    }
+}
