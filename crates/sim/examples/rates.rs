@@ -1,5 +1,6 @@
 //! Speed and fidelity of physics rates: control steps/s (one thread, open-loop replay of walk with
-//! resets on falls), worst joint separation under random full-range actions, and held-root spinkick
+//! resets on falls), worst joint separation under random full-range actions (and, with joint
+//! projection, the solver's stretch before it), and held-root spinkick
 //! tracking error. `cargo run --release -p sim --example rates`
 use std::sync::Arc;
 use std::time::Instant;
@@ -21,39 +22,43 @@ fn main() {
         )
     };
     let (walk, kick) = (load("walk"), load("spinkick"));
-    println!("sim_hz substeps pgs warm  control_steps/s  max_sep_mm  spinkick_track_deg  walk_track_deg");
-    let configs: Vec<(f64, usize, usize, bool)> = match std::env::args().nth(1).as_deref() {
+    println!(
+        "sim_hz substeps pgs warm proj  control_steps/s  max_sep_mm  stretch_mm  spinkick_track_deg  walk_track_deg"
+    );
+    let configs: Vec<(f64, usize, usize, bool, bool)> = match std::env::args().nth(1).as_deref() {
         Some("sweep") => vec![
-            (120.0, 1, 1, false),
-            (120.0, 2, 1, false),
-            (240.0, 1, 1, false),
-            (240.0, 2, 1, false),
-            (240.0, 4, 1, false),
-            (600.0, 1, 1, false),
-            (600.0, 2, 1, false),
+            (120.0, 1, 1, false, false),
+            (120.0, 2, 1, false, false),
+            (240.0, 1, 1, false, false),
+            (240.0, 2, 1, false, false),
+            (240.0, 4, 1, false, false),
+            (600.0, 1, 1, false, false),
+            (600.0, 2, 1, false, false),
         ],
         Some("pick") => vec![
-            (120.0, 1, 4, true),
-            (120.0, 1, 8, true),
-            (240.0, 1, 4, true),
-            (240.0, 1, 8, true),
+            (120.0, 1, 4, true, false),
+            (120.0, 1, 8, true, false),
+            (240.0, 1, 4, true, false),
+            (240.0, 1, 8, true, false),
+            (120.0, 1, 8, true, true),
         ],
         _ => vec![
-            (120.0, 1, 1, true),
-            (120.0, 1, 4, true),
-            (120.0, 2, 2, true),
-            (240.0, 1, 1, true),
-            (240.0, 1, 2, true),
-            (240.0, 1, 4, true),
-            (240.0, 2, 2, true),
+            (120.0, 1, 1, true, false),
+            (120.0, 1, 4, true, false),
+            (120.0, 2, 2, true, false),
+            (240.0, 1, 1, true, false),
+            (240.0, 1, 2, true, false),
+            (240.0, 1, 4, true, false),
+            (240.0, 2, 2, true, false),
         ],
     };
-    for (hz, sub, pgs, warm) in configs {
+    for (hz, sub, pgs, warm, proj) in configs {
         let sim = SimConfig {
             sim_hz: hz,
             substeps: sub,
             pgs_iterations: pgs,
             warmstart_joints: warm,
+            joint_projection: proj,
             ..SimConfig::default()
         };
         // Speed: open-loop replay of walk from RSI, reset on any ending.
@@ -103,7 +108,7 @@ fn main() {
         let space = env.action_space().clone();
         let mut action = vec![0.0_f32; space.len()];
         let mut state = 12345_u64;
-        let mut worst = 0.0_f32;
+        let (mut worst, mut stretch) = (0.0_f32, 0.0_f32);
         for _ in 0..90 {
             for (a, d) in action.iter_mut().zip(&space.dims) {
                 state = state
@@ -113,6 +118,7 @@ fn main() {
             }
             env.step(&action, &mut obs).unwrap();
             worst = worst.max(env.humanoid().max_joint_separation_m(env.world(), &s));
+            stretch = stretch.max(env.solver_stretch_m());
         }
         let mut track = |clip: &Arc<Clip>| {
             let mut env = ImitationEnv::new(
@@ -148,8 +154,9 @@ fn main() {
             (sum / n as f32).to_degrees()
         };
         println!(
-            "{hz:>6} {sub:>8} {pgs:>3} {warm:>5}  {sps:>15.0}  {:>10.2}  {:>18.2}  {:>14.2}",
+            "{hz:>6} {sub:>8} {pgs:>3} {warm:>5} {proj:>5}  {sps:>15.0}  {:>10.2}  {:>10.2}  {:>18.2}  {:>14.2}",
             worst * 1000.0,
+            stretch * 1000.0,
             track(&kick),
             track(&walk)
         );

@@ -19,8 +19,9 @@
 //! impulse joints with implicit motors at 120 Hz × 1 substep × 8 PGS iterations track walk and
 //! spinkick within 2° of the converged 1200 Hz figures at 6k control steps/s per core, while multibody
 //! joints cost 8–13× more per step (`../shared/docs/rust-stack.md` §1.4) and their ball-joint motor
-//! targets drift at large angles. Their weak point is joint separation when every servo saturates
-//! (centimetres under random full-range actions), documented there.
+//! targets drift at large angles. Their weak point, joints stretching by centimetres when every servo
+//! saturates, is removed by joint projection after each physics step ([`Humanoid::project_joints`]:
+//! persisting separation at most 0.5 mm), with tracking and speed unchanged (docs/sim.md).
 #![deny(missing_docs)]
 
 pub mod action;

@@ -43,6 +43,8 @@ pub struct ViewerOptions {
     pub runs_root: Option<PathBuf>,
     /// Colour bodies by per-joint pose error (policy mode).
     pub no_error_colours: bool,
+    /// Policy mode: where the reference ghost is drawn.
+    pub ghost: Option<GhostDisplay>,
 }
 
 /// The viewer's whole state.
@@ -125,6 +127,9 @@ impl ViewerApp {
             Mode::Policy
         });
         if let Some(p) = &mut app.policy {
+            if let Some(g) = options.ghost {
+                p.ghost = g;
+            }
             if let Some(phase) = options.phase {
                 p.reset_phase = phase.clamp(0.0, 1.0);
                 p.reset();
@@ -359,9 +364,11 @@ impl ViewerApp {
                 }
             }
         }
-        ui.separator();
-        ui.checkbox(&mut self.camera.follow, "camera follows the pelvis");
-        ui.label("drag: orbit · right/middle drag: pan · scroll: zoom");
+        if self.mode != Mode::Training {
+            ui.separator();
+            ui.checkbox(&mut self.camera.follow, "camera follows the pelvis");
+            ui.label("drag: orbit · right/middle drag: pan · scroll: zoom");
+        }
     }
 
     fn view_3d(&mut self, ui: &mut egui::Ui) {
@@ -452,7 +459,7 @@ impl ViewerApp {
             Mode::Clip => self.clip.as_ref().map(|c| format!("clip {}", c.name)),
             Mode::Policy => self.policy.as_ref().map(|p| {
                 format!(
-                    "policy {} — blue: simulated (red where a joint is off), white: reference",
+                    "policy {} — blue: simulated (purple to red where a joint is off), white: reference",
                     p.run.header.config.clip
                 )
             }),

@@ -27,6 +27,9 @@ struct Args {
     /// Policy mode: phase in [0, 1] that episodes start from.
     #[arg(long)]
     phase: Option<f64>,
+    /// Policy mode: where the reference is drawn.
+    #[arg(long, value_enum)]
+    ghost: Option<viewer::policy_mode::GhostDisplay>,
     /// Folder whose run directories training mode lists.
     #[arg(long, default_value = "runs")]
     runs_dir: PathBuf,
@@ -76,6 +79,7 @@ fn main() -> anyhow::Result<()> {
         phase: args.phase,
         runs_root: Some(args.runs_dir),
         no_error_colours: false,
+        ghost: args.ghost,
     };
     let app = ViewerApp::new(&options);
     let native = eframe::NativeOptions {

@@ -13,7 +13,7 @@ use ppo::run::{LoadedRun, env_config, load_run};
 use sim::{ImitationEnv, StepOutcome};
 
 /// Where the reference ghost is drawn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum GhostDisplay {
     /// On top of the character, translucent.
     Overlay,

@@ -200,18 +200,12 @@ pub const SKY_TOP: Color32 = Color32::from_rgb(172, 196, 222);
 /// Background colour at the horizon.
 pub const SKY_HORIZON: Color32 = Color32::from_rgb(220, 228, 236);
 
-/// Colour of a body whose joint is `error_rad` away from the reference: `base` at 0, through orange
-/// to red at 0.6 rad (34°) and beyond.
+/// Colour of a body whose joint is `error_rad` away from the reference: `base` up to 0.1 rad (6°),
+/// then through purple to red at 0.6 rad (34°) and beyond.
 #[must_use]
 pub fn error_colour(base: Rgba, error_rad: f32) -> Rgba {
-    let t = (error_rad / 0.6).clamp(0.0, 1.0);
-    let orange = Rgba::from_rgb(0.95, 0.6, 0.1);
-    let red = Rgba::from_rgb(0.9, 0.1, 0.08);
-    if t < 0.5 {
-        lerp(base, orange, t * 2.0)
-    } else {
-        lerp(orange, red, t * 2.0 - 1.0)
-    }
+    let t = ((error_rad - 0.1) / 0.5).clamp(0.0, 1.0);
+    lerp(base, Rgba::from_rgb(0.85, 0.04, 0.03), t)
 }
 
 fn lerp(a: Rgba, b: Rgba, t: f32) -> Rgba {

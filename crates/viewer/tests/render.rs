@@ -120,9 +120,9 @@ fn camera_rotation_moves_the_character_pixels_as_projected() {
     );
 }
 
-#[test]
-fn a_run_directory_opens_in_policy_mode_with_character_and_ghost() {
-    let dir = std::env::temp_dir().join(format!("mimic-viewer-run-{}", std::process::id()));
+/// A run directory holding the checkpoint of an untrained small policy on walk.
+fn tiny_run(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("mimic-viewer-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let config = ppo::PpoConfig {
         clip: "walk".to_owned(),
@@ -134,6 +134,34 @@ fn a_run_directory_opens_in_policy_mode_with_character_and_ghost() {
     };
     let (trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
     ppo::checkpoint::save(&trainer, &dir.join(ppo::run::CHECKPOINT)).unwrap();
+    dir
+}
+
+#[test]
+fn a_push_moves_the_pushed_body_the_way_it_was_pushed() {
+    use viewer::policy_mode::{PolicyRunner, PushDirection};
+    let dir = tiny_run("push");
+    let mut still = PolicyRunner::load(&dir).unwrap();
+    let mut pushed = PolicyRunner::load(&dir).unwrap();
+    pushed.push_body = 0; // pelvis
+    pushed.push_direction = PushDirection::Right;
+    pushed.push_n_s = 45.0; // about 1 m/s on the whole 45 kg character if it all moved
+    pushed.push();
+    still.step();
+    pushed.step();
+    let heading = still.env.sim_state().world.world_to_heading;
+    let v = |r: &PolicyRunner| heading * r.env.sim_state().velocity.root_linvel_world_m_per_s;
+    let dv = v(&pushed) - v(&still);
+    // The pelvis (6 kg) takes the impulse and drags the rest along: well over 1 m/s to the right
+    // (+z in the heading frame), little along the other axes.
+    assert!(dv.z > 1.0 && dv.x.abs() < 0.5 * dv.z, "pelvis velocity change {dv:?}");
+    assert!(pushed.last_push.is_some());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_run_directory_opens_in_policy_mode_with_character_and_ghost() {
+    let dir = tiny_run("policy");
     let app = ViewerApp::new(&ViewerOptions {
         runs: vec![dir.clone()],
         time_s: Some(0.2),
@@ -184,4 +212,28 @@ fn missing_files_become_messages_not_panics() {
     harness.run_steps(2);
     use egui_kittest::kittest::Queryable;
     assert!(harness.query_by_label_contains("no_such_clip").is_some());
+}
+
+#[test]
+fn broken_files_become_messages_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("mimic-viewer-broken-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let clip = dir.join("clip.txt");
+    std::fs::write(&clip, r#"{"Loop": "wrap", "Frames": [[0.03, 0, 0.9]]}"#).unwrap();
+    std::fs::write(dir.join(ppo::run::CHECKPOINT), b"not a checkpoint").unwrap();
+    let app = ViewerApp::new(&ViewerOptions {
+        clip: Some(clip.display().to_string()),
+        runs: vec![dir.clone()],
+        runs_root: Some(PathBuf::from("/nonexistent")),
+        ..ViewerOptions::default()
+    });
+    assert_eq!(app.messages.len(), 2, "{:?}", app.messages);
+    assert!(
+        app.messages[0].contains("clip.txt") && app.messages[0].contains("frame"),
+        "{}",
+        app.messages[0]
+    );
+    assert!(app.messages[1].contains("checkpoint.mimic"), "{}", app.messages[1]);
+    assert!(app.clip.is_none() && app.policy.is_none());
+    std::fs::remove_dir_all(&dir).ok();
 }
