@@ -343,6 +343,14 @@ impl ViewerApp {
                             }
                         });
                 }
+                if let Some(p) = &self.policy
+                    && ui
+                        .button("reload checkpoint")
+                        .on_hover_text("read the run's latest checkpoint again (training rewrites it)")
+                        .clicked()
+                {
+                    chosen = Some(p.source.clone());
+                }
                 if let Some(path) = chosen {
                     self.load_policy(&path);
                 }
