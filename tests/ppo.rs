@@ -297,3 +297,34 @@ fn curriculum_follows_deepmimic_schedule() {
     assert!((lim(20_000_000, 32_000_000, 20.0) - 3.48).abs() < 0.01);
     assert!((lim(40_000_000, 32_000_000, 20.0) - 20.0).abs() < 1e-9);
 }
+
+#[test]
+fn a_config_file_sets_physics_and_names_unknown_fields() {
+    use clap::Parser;
+    let dir = std::env::temp_dir().join(format!("mimic-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("run.toml");
+    std::fs::write(
+        &good,
+        "clip = \"spinkick\"\nseed = 7\n[sim]\nsim_hz = 240.0\npgs_iterations = 4\n",
+    )
+    .unwrap();
+    let cli = ppo::cli::Cli::try_parse_from(["ppo", "--config", good.to_str().unwrap(), "--seed", "9"]).unwrap();
+    let c = cli.resolve().unwrap();
+    assert_eq!((c.clip.as_str(), c.seed), ("spinkick", 9), "flags override the file");
+    assert_eq!((c.sim.sim_hz, c.sim.pgs_iterations), (240.0, 4));
+    assert!(c.sim.joint_projection, "unset physics fields keep their defaults");
+    assert_eq!(
+        ppo::run::env_config(&c).sim,
+        c.sim,
+        "the environment gets the run's physics"
+    );
+    let cli = ppo::cli::Cli::try_parse_from(["ppo", "--config", good.to_str().unwrap(), "--sim-hz", "600"]).unwrap();
+    assert_eq!(cli.resolve().unwrap().sim.sim_hz, 600.0);
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, "[sim]\nsim_rate = 240.0\n").unwrap();
+    let cli = ppo::cli::Cli::try_parse_from(["ppo", "--config", bad.to_str().unwrap()]).unwrap();
+    let err = format!("{:#}", cli.resolve().unwrap_err());
+    assert!(err.contains("bad.toml") && err.contains("sim_rate"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -78,6 +78,10 @@ pub struct Cli {
     /// Test every N iterations (0 = never).
     #[arg(long)]
     pub test_every: Option<usize>,
+    /// Physics rate (Hz; a multiple of the 30 Hz control rate). Default 120. Other physics settings
+    /// go in the `[sim]` table of `--config`.
+    #[arg(long)]
+    pub sim_hz: Option<f64>,
 }
 
 /// Reward presets.
@@ -142,6 +146,9 @@ impl Cli {
                 PresetArg::Code => "code".into(),
                 PresetArg::Paper => "paper".into(),
             };
+        }
+        if let Some(hz) = self.sim_hz {
+            c.sim.sim_hz = hz;
         }
         c.motion |= self.motion;
         c.curriculum |= self.curriculum;

@@ -82,6 +82,10 @@ pub struct PpoConfig {
     pub test_episodes: usize,
     /// Length of a test episode (s). DeepMimic: 20.
     pub test_episode_s: f64,
+    /// Physics of the environments (rate, solver, joint projection, friction, control rate): saved
+    /// with the run so that evaluation and the viewer use what training used. Runs saved before this
+    /// field existed read as the current defaults.
+    pub sim: sim::SimConfig,
 }
 
 impl Default for PpoConfig {
@@ -116,6 +120,7 @@ impl Default for PpoConfig {
             test_every: 20,
             test_episodes: 4,
             test_episode_s: 20.0,
+            sim: sim::SimConfig::default(),
         }
     }
 }

@@ -76,6 +76,7 @@ pub fn env_config(config: &PpoConfig) -> EnvConfig {
     };
     EnvConfig {
         reward: RewardConfig::preset(preset).with_motion(config.motion),
+        sim: config.sim.clone(),
         ..EnvConfig::default()
     }
 }
