@@ -137,7 +137,7 @@ fn flail(config: EnvConfig, steps: usize) -> (f32, f32) {
         let r = env.step(&action, &mut obs).unwrap();
         assert_ne!(r.outcome, sim::StepOutcome::Diverged, "flailing blew the simulation up");
         // Parent-child anchor separation, from the bodies themselves.
-        worst_mm = worst_mm.max(env.humanoid().max_joint_separation_m(env.world(), &s) * 1000.0);
+        worst_mm = worst_mm.max(env.humanoid().max_joint_separation_m(env.world()) * 1000.0);
         stretch_mm = stretch_mm.max(env.solver_stretch_m() * 1000.0);
     }
     (worst_mm, stretch_mm)

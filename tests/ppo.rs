@@ -328,3 +328,29 @@ fn a_config_file_sets_physics_and_names_unknown_fields() {
     assert!(err.contains("bad.toml") && err.contains("sim_rate"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file() {
+    use ppo::metrics::{COLUMNS, MetricsTable, MetricsWriter};
+    let dir = std::env::temp_dir().join(format!("mimic-metrics-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("metrics.csv");
+    let row = |v: f64| vec![v; COLUMNS.len()];
+    let mut w = MetricsWriter::open(&dir).unwrap();
+    w.write(&row(1.0)).unwrap();
+    drop(w);
+    // A run killed in the middle of a row.
+    let mut text = std::fs::read_to_string(&csv).unwrap();
+    text.push_str("2,81");
+    std::fs::write(&csv, &text).unwrap();
+    // While it is being written, readers skip the unfinished line.
+    assert_eq!(MetricsTable::read(&csv).unwrap().rows.len(), 1);
+    let mut w = MetricsWriter::open(&dir).unwrap();
+    w.write(&row(3.0)).unwrap();
+    let t = MetricsTable::read(&csv).unwrap();
+    assert_eq!(t.rows, vec![row(1.0), row(3.0)]);
+    std::fs::write(&csv, "iteration,samples\n1,2\n").unwrap();
+    let err = MetricsWriter::open(&dir).err().unwrap().to_string();
+    assert!(err.contains("metrics.csv") && err.contains("columns"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -37,12 +37,38 @@ pub struct MetricsWriter {
 }
 
 impl MetricsWriter {
-    /// Opens (or creates, writing the header) `dir/metrics.csv` for appending.
+    /// Opens (or creates, writing the header) `dir/metrics.csv` for appending. A row cut short by a
+    /// killed run is dropped first; a file whose header is not [`COLUMNS`] is refused (it belongs
+    /// to another version) rather than appended to with misaligned rows.
     pub fn open(dir: &Path) -> std::io::Result<Self> {
         let path = dir.join("metrics.csv");
-        let exists = path.exists();
-        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(path)?;
-        if !exists {
+        let old = if path.exists() {
+            std::fs::read(&path)?
+        } else {
+            Vec::new()
+        };
+        if !old.is_empty() {
+            let header = COLUMNS.join(",");
+            let first = old.split(|&b| b == b'\n').next().unwrap_or_default();
+            if first != header.as_bytes() {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!(
+                        "{}: its columns are not this version's ({header}); move it away to continue the run",
+                        path.display()
+                    ),
+                ));
+            }
+            let keep = old.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1);
+            if keep < old.len() {
+                std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(&path)?
+                    .set_len(keep as u64)?;
+            }
+        }
+        let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&path)?;
+        if old.is_empty() {
             writeln!(file, "{}", COLUMNS.join(","))?;
         }
         Ok(MetricsWriter { file })
@@ -86,7 +112,9 @@ impl MetricsTable {
         let mut i = 1;
         while let Some(line) = lines.next() {
             i += 1;
-            let last = lines.peek().is_none();
+            if lines.peek().is_none() && !complete {
+                break; // being written right now: picked up on the next read
+            }
             let cells: Vec<&str> = line.split(',').collect();
             let parsed: Result<Vec<f64>, _> = cells
                 .iter()
@@ -94,7 +122,6 @@ impl MetricsTable {
                 .collect();
             match parsed {
                 Ok(row) if row.len() == columns.len() => rows.push(row),
-                _ if last && !complete => {}
                 Ok(row) => {
                     return Err(format!(
                         "{}: row {i} has {} cells, expected {}",

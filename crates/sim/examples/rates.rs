@@ -117,7 +117,7 @@ fn main() {
                 *a = d.low + ((state >> 40) as f32 / (1u64 << 24) as f32) * (d.high - d.low);
             }
             env.step(&action, &mut obs).unwrap();
-            worst = worst.max(env.humanoid().max_joint_separation_m(env.world(), &s));
+            worst = worst.max(env.humanoid().max_joint_separation_m(env.world()));
             stretch = stretch.max(env.solver_stretch_m());
         }
         let mut track = |clip: &Arc<Clip>| {

@@ -385,9 +385,7 @@ impl ImitationEnv {
         for _ in 0..steps {
             self.world.step();
             if self.config.sim.joint_projection {
-                self.stretch_m = self
-                    .stretch_m
-                    .max(self.humanoid.max_joint_separation_m(&self.world, &self.skeleton));
+                self.stretch_m = self.stretch_m.max(self.humanoid.max_joint_separation_m(&self.world));
                 self.humanoid
                     .project_joints(&mut self.world, self.config.sim.joint_tolerance_m);
             }

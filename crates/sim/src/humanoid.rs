@@ -107,11 +107,12 @@ impl Humanoid {
                 continue;
             }
             offset_in_owner.push(Vec3::ZERO);
-            anchors.push(
-                joint
-                    .parent
-                    .map(|p| (bodies[p.0], offset_in_owner[p.0] + joint.attach_m)),
-            );
+            // The joint's anchor in its parent's rigid body (a parent riding on an ancestor's body as a
+            // fixed joint adds its offset there).
+            let anchor_in_parent = joint
+                .parent
+                .map_or(Vec3::ZERO, |p| offset_in_owner[p.0] + joint.attach_m);
+            anchors.push(joint.parent.map(|p| (bodies[p.0], anchor_in_parent)));
             let rb = RigidBodyBuilder::dynamic()
                 .translation(rest.joint_pos_world_m[j].into())
                 .can_sleep(false)
@@ -124,7 +125,7 @@ impl Humanoid {
                 let data: GenericJoint = match joint.kind {
                     JointKind::Spherical => {
                         let mut b = SphericalJointBuilder::new()
-                            .local_anchor1(joint.attach_m)
+                            .local_anchor1(anchor_in_parent)
                             .local_anchor2(Vec3::ZERO)
                             .contacts_enabled(false);
                         for axis in [JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ] {
@@ -138,7 +139,7 @@ impl Humanoid {
                     JointKind::Revolute => {
                         let lim = joint.limits_rad[0];
                         let mut b = RevoluteJointBuilder::new(Vec3::Z)
-                            .local_anchor1(joint.attach_m)
+                            .local_anchor1(anchor_in_parent)
                             .local_anchor2(Vec3::ZERO)
                             .contacts_enabled(false)
                             .motor_model(MotorModel::ForceBased)
@@ -295,15 +296,12 @@ impl Humanoid {
     /// Largest distance (m) between a joint's anchor on its parent body and the child body's origin:
     /// how far the impulse joints have stretched. Fixed joints share their parent's body and count 0.
     #[must_use]
-    pub fn max_joint_separation_m(&self, world: &PhysicsWorld, skeleton: &Skeleton) -> f32 {
+    pub fn max_joint_separation_m(&self, world: &PhysicsWorld) -> f32 {
         let mut worst = 0.0_f32;
-        for (j, joint) in skeleton.joints.iter().enumerate() {
-            let Some(p) = joint.parent else { continue };
-            if self.bodies[j] == self.bodies[p.0] {
-                continue;
-            }
-            let (bp, bc) = (&world.bodies[self.bodies[p.0]], &world.bodies[self.bodies[j]]);
-            worst = worst.max((bp.translation() + *bp.rotation() * joint.attach_m - bc.translation()).length());
+        for (j, anchor) in self.anchors.iter().enumerate() {
+            let Some((parent, anchor_m)) = *anchor else { continue };
+            let (bp, bc) = (&world.bodies[parent], &world.bodies[self.bodies[j]]);
+            worst = worst.max((bp.translation() + *bp.rotation() * anchor_m - bc.translation()).length());
         }
         worst
     }

@@ -131,7 +131,7 @@ impl ViewerApp {
                 p.ghost = g;
             }
             if let Some(phase) = options.phase {
-                p.reset_phase = phase.clamp(0.0, 1.0);
+                p.reset_phase = phase.clamp(0.0, 0.99);
                 p.reset();
             }
             if let Some(t) = options.time_s {

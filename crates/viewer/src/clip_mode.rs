@@ -83,13 +83,20 @@ impl ClipPlayer {
         self.seek(t, skeleton);
     }
 
+    /// Key frame at or before `time_s` (times are inside `[0, duration]`, so no cycle wrapping).
+    fn frame_at(&self, t_s: f64) -> usize {
+        self.clip
+            .frame_times_s()
+            .partition_point(|&f| f <= t_s + 1e-9)
+            .saturating_sub(1)
+    }
+
     /// Moves by `frames` key frames (negative = back) and pauses.
     pub fn step_frames(&mut self, frames: i64, skeleton: &Skeleton) {
         self.playing = false;
-        let here = self.clip.locate(self.time_s);
-        let mut frame = here.frame as i64;
+        let mut frame = self.frame_at(self.time_s) as i64;
         // Between frames, a step back lands on the frame just before.
-        if frames < 0 && here.u > 1e-4 {
+        if frames < 0 && self.clip.frame_time_s(frame as usize) < self.time_s - 1e-9 {
             frame += 1;
         }
         let last = self.clip.num_frames() as i64 - 1;
@@ -100,9 +107,9 @@ impl ClipPlayer {
     /// Key frame at or before the current time, and the phase in `[0, 1]`.
     #[must_use]
     pub fn frame_and_phase(&self) -> (usize, f64) {
-        let loc = self.clip.locate(self.time_s);
-        let frame = if loc.u > 1.0 - 1e-4 { loc.frame + 1 } else { loc.frame };
-        (frame, self.clip.phase(self.time_s))
+        let d = self.duration_s();
+        let phase = if d > 0.0 { self.time_s / d } else { 0.0 };
+        (self.frame_at(self.time_s), phase)
     }
 
     /// The controls: play/pause, step, speed, loop, timeline, frame/time/phase readout.
@@ -159,6 +166,14 @@ mod tests {
         assert!((p.time_s - p.clip.frame_time_s(3)).abs() < 1e-12);
         p.step_frames(-1, &skeleton);
         assert_eq!(p.frame_and_phase().0, 2);
+        // At the end of a looping clip the readout and the steps stay on the last frames.
+        let last = p.clip.num_frames() - 1;
+        p.step_frames(1000, &skeleton);
+        assert_eq!(p.frame_and_phase(), (last, 1.0));
+        p.step_frames(-1, &skeleton);
+        assert_eq!(p.frame_and_phase().0, last - 1);
+        p.step_frames(1, &skeleton);
+        assert_eq!(p.frame_and_phase().0, last);
         // Looping playback wraps; without looping it stops at the end and pauses.
         p.playing = true;
         p.looping = true;

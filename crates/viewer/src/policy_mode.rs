@@ -118,6 +118,8 @@ pub struct PolicyRunner {
     /// Pose error of each joint (rad): root orientation for joint 0.
     pub joint_error_rad: Vec<f32>,
     pending_s: f64,
+    /// The episode ended and was not reset (auto reset off).
+    finished: bool,
 }
 
 impl PolicyRunner {
@@ -155,6 +157,7 @@ impl PolicyRunner {
             traces: Traces::default(),
             joint_error_rad: vec![0.0; n],
             pending_s: 0.0,
+            finished: false,
         };
         p.reset();
         Ok(p)
@@ -168,17 +171,22 @@ impl PolicyRunner {
 
     /// Starts a new episode at [`PolicyRunner::reset_phase`].
     pub fn reset(&mut self) {
-        let t0 = self.reset_phase.clamp(0.0, 1.0) * self.env.clip().duration_s();
+        let t0 = self.reset_phase.clamp(0.0, 0.99) * self.env.clip().duration_s();
         self.env.reset_at(t0, &mut self.obs);
         self.episode_return = 0.0;
         self.traces.clear();
         self.last_push = None;
         self.pending_s = 0.0;
+        self.finished = false;
         self.update_joint_errors();
     }
 
-    /// One control step of the policy. Returns how the step ended.
+    /// One control step of the policy (a finished episode is reset first). Returns how the step
+    /// ended.
     pub fn step(&mut self) -> StepOutcome {
+        if self.finished {
+            self.reset();
+        }
         let action = self.run.trainer.act_deterministic(&self.obs);
         let result = match self.env.step(&action, &mut self.obs) {
             Ok(r) => r,
@@ -218,6 +226,7 @@ impl PolicyRunner {
             self.reset();
         } else {
             self.playing = false;
+            self.finished = true;
         }
     }
 
@@ -298,6 +307,9 @@ impl PolicyRunner {
         ui.horizontal(|ui| {
             let label = if self.playing { "pause" } else { "play" };
             if ui.button(label).clicked() {
+                if !self.playing && self.finished {
+                    self.reset();
+                }
                 self.playing = !self.playing;
             }
             if ui.button("step").on_hover_text("one control step (1/30 s)").clicked() {
@@ -309,7 +321,7 @@ impl PolicyRunner {
             }
             ui.checkbox(&mut self.auto_reset, "auto reset");
         });
-        ui.add(egui::Slider::new(&mut self.reset_phase, 0.0..=1.0).text("reset phase"));
+        ui.add(egui::Slider::new(&mut self.reset_phase, 0.0..=0.99).text("reset phase"));
         ui.add(
             egui::Slider::new(&mut self.speed, 0.05..=4.0)
                 .logarithmic(true)
@@ -338,7 +350,8 @@ impl PolicyRunner {
             ui.selectable_value(&mut self.push_direction, PushDirection::Right, "right");
         });
         ui.add(egui::Slider::new(&mut self.push_n_s, 0.0..=300.0).text("impulse (N·s)"));
-        if ui.button("push  (P)").clicked() || ui.input(|i| i.key_pressed(egui::Key::P)) {
+        let key = !ui.ctx().text_edit_focused() && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::P));
+        if ui.button("push  (P)").clicked() || key {
             self.push();
         }
         ui.separator();

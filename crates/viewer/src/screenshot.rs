@@ -10,6 +10,8 @@ use crate::app::ViewerApp;
 
 /// Frames drawn before anything is measured or captured (layout and fonts settle in the first ones).
 const WARM_UP_FRAMES: u32 = 4;
+/// Frames to wait for the backend to hand the screenshot over before giving up.
+const SCREENSHOT_TIMEOUT_FRAMES: u32 = 300;
 
 /// Saves an egui screenshot as PNG. Errors name the file.
 pub fn save_png(image: &egui::ColorImage, path: &Path) -> Result<(), String> {
@@ -105,6 +107,13 @@ impl eframe::App for ScriptedApp {
         }
         if let Some(r) = take(&self.saved) {
             self.finish(&ctx, r);
+        } else if self.frames > measured_until.max(WARM_UP_FRAMES) + SCREENSHOT_TIMEOUT_FRAMES {
+            self.finish(
+                &ctx,
+                Err(format!(
+                    "the graphics backend returned no screenshot within {SCREENSHOT_TIMEOUT_FRAMES} frames"
+                )),
+            );
         }
     }
 }

@@ -231,6 +231,11 @@ impl TrainingView {
             XAxis::WallMinutes => "wall time (min)",
         };
         ui.heading(&self.column);
+        for r in self.runs.iter().filter(|r| r.shown && r.error.is_none()) {
+            if r.table.column_index(&self.column).is_none() {
+                ui.label(format!("{}: no column {:?} in its metrics.csv", r.name, self.column));
+            }
+        }
         Plot::new("training_curves")
             .legend(Legend::default())
             .x_axis_label(x_label)
