@@ -212,6 +212,17 @@ impl WorldPose {
         self.world_to_heading_mat * (p_world - self.joint_pos_world_m[0])
     }
 
+    /// Mean distance between this pose's joint origins and `other`'s (m, world frame): the joint
+    /// position error reported by evaluation and the viewer.
+    #[must_use]
+    pub fn mean_joint_distance_m(&self, other: &WorldPose) -> f32 {
+        let n = self.joint_pos_world_m.len().min(other.joint_pos_world_m.len());
+        let sum: f32 = (0..n)
+            .map(|j| (self.joint_pos_world_m[j] - other.joint_pos_world_m[j]).length())
+            .sum();
+        sum / n.max(1) as f32
+    }
+
     /// Lowest point of any body shape (m, world y): where the character meets or enters the ground.
     #[must_use]
     pub fn lowest_point_m(&self, skeleton: &Skeleton) -> f32 {

@@ -55,12 +55,10 @@ pub fn evaluate(
             let action = policy(&obs);
             let r = env.step(&action, &mut obs)?;
             ret += f64::from(r.reward);
-            let (sim_w, ref_w) = (&env.sim_state().world, &env.reference_state().world);
-            let n = sim_w.joint_pos_world_m.len();
-            let e: f32 = (0..n)
-                .map(|j| (sim_w.joint_pos_world_m[j] - ref_w.joint_pos_world_m[j]).length())
-                .sum::<f32>()
-                / n as f32;
+            let e = env
+                .sim_state()
+                .world
+                .mean_joint_distance_m(&env.reference_state().world);
             err_sum += f64::from(e) * 1000.0;
             err_n += 1;
             if r.outcome.is_done() {

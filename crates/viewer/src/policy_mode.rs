@@ -285,12 +285,12 @@ impl PolicyRunner {
     /// Mean distance between simulated and reference joint positions (mm, world).
     #[must_use]
     pub fn mean_joint_error_mm(&self) -> f64 {
-        let (s, r) = (&self.env.sim_state().world, &self.env.reference_state().world);
-        let n = s.joint_pos_world_m.len();
-        let sum: f32 = (0..n)
-            .map(|j| (s.joint_pos_world_m[j] - r.joint_pos_world_m[j]).length())
-            .sum();
-        f64::from(sum / n as f32) * 1000.0
+        let d = self
+            .env
+            .sim_state()
+            .world
+            .mean_joint_distance_m(&self.env.reference_state().world);
+        f64::from(d) * 1000.0
     }
 
     /// The controls: play/pause/step/reset, phase, speed, ghost, push tool, episode readout.

@@ -410,6 +410,17 @@ fn add_polygon(mesh: &mut egui::Mesh, proj: &Projection, corners_world: &[Vec3],
 mod tests {
     use super::*;
 
+    /// Signed volume enclosed by a triangle mesh (divergence theorem): positive when wound outwards.
+    fn signed_volume(mesh: &BodyMesh) -> f32 {
+        mesh.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| mesh.positions[k as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum()
+    }
+
     #[test]
     fn tessellated_shapes_are_closed_and_wound_outwards() {
         for mesh in [
@@ -419,29 +430,14 @@ mod tests {
         ] {
             // Divergence theorem: the signed volume of an outward-wound closed mesh is positive and
             // close to the analytic volume.
-            let vol: f32 = mesh
-                .triangles
-                .iter()
-                .map(|t| {
-                    let [a, b, c] = t.map(|k| mesh.positions[k as usize]);
-                    a.dot(b.cross(c)) / 6.0
-                })
-                .sum();
+            let vol = signed_volume(&mesh);
             assert!(vol > 0.0, "inward winding: volume {vol}");
             for (t, n) in mesh.triangles.iter().zip(&mesh.face_normals) {
                 let centroid = t.map(|k| mesh.positions[k as usize]).iter().sum::<Vec3>() / 3.0;
                 assert!(n.dot(centroid) > 0.0, "face normal points inwards");
             }
         }
-        let sphere = BodyMesh::capsule(0.1, 0.0);
-        let vol: f32 = sphere
-            .triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|k| sphere.positions[k as usize]);
-                a.dot(b.cross(c)) / 6.0
-            })
-            .sum();
+        let vol = signed_volume(&BodyMesh::capsule(0.1, 0.0));
         let exact = 4.0 / 3.0 * std::f32::consts::PI * 0.001;
         assert!((vol / exact - 1.0).abs() < 0.06, "sphere volume {vol} vs {exact}");
     }
