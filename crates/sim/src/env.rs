@@ -292,8 +292,9 @@ impl ImitationEnv {
         self.time_limit_s = limit_s;
     }
 
-    /// Largest parent-child anchor separation the constraint solver left in any physics step of the
-    /// last control step, measured before joint projection removed it (m; 0 with projection off,
+    /// Largest gap between a joint's anchor and its child body that the constraint solver left in any
+    /// physics step of the last control step, measured by the projection (against the parent as
+    /// already projected) before removing it (m; 0 with projection off,
     /// where [`Humanoid::max_joint_separation_m`] on the world gives the persisting separation).
     #[must_use]
     pub fn solver_stretch_m(&self) -> f32 {
@@ -385,9 +386,10 @@ impl ImitationEnv {
         for _ in 0..steps {
             self.world.step();
             if self.config.sim.joint_projection {
-                self.stretch_m = self.stretch_m.max(self.humanoid.max_joint_separation_m(&self.world));
-                self.humanoid
+                let gap = self
+                    .humanoid
                     .project_joints(&mut self.world, self.config.sim.joint_tolerance_m);
+                self.stretch_m = self.stretch_m.max(gap);
             }
             if self.config.early_termination && self.touches_ground() {
                 fell = true;

@@ -187,7 +187,10 @@ impl Humanoid {
     /// solver so resting contacts are not disturbed. Projecting velocities as well, so that the anchor
     /// moves with the parent, discards part of every contact impulse on the feet and was measured to
     /// make a trained walk fall within 2.4 s (`docs/sim.md`). See `SimConfig::joint_projection`.
-    pub fn project_joints(&self, world: &mut PhysicsWorld, tolerance_m: f32) {
+    ///
+    /// Returns the largest gap found before projecting (m): the stretch the solver left.
+    pub fn project_joints(&self, world: &mut PhysicsWorld, tolerance_m: f32) -> f32 {
+        let mut worst = 0.0_f32;
         for (j, anchor) in self.anchors.iter().enumerate() {
             let Some((parent, anchor_m)) = *anchor else { continue };
             let bp = &world.bodies[parent];
@@ -196,12 +199,14 @@ impl Humanoid {
             let gap = child.translation() - target;
             let d = gap.length();
             if !d.is_finite() {
-                return; // a blown-up state is reported by the divergence check, not hidden here
+                return worst; // a blown-up state is reported by the divergence check, not hidden here
             }
+            worst = worst.max(d);
             if d > tolerance_m {
                 child.set_translation(target + gap * (tolerance_m / d), false);
             }
         }
+        worst
     }
 
     /// Places every body at `world_pose` (positions, rotations, COM and angular velocities). Used by
