@@ -139,3 +139,138 @@ fn compare_of_a_clip_with_itself_is_perfect_and_with_another_is_not() {
     let diff = reward::compare_clips(&s, &reward, &run, &walk).unwrap();
     assert!(diff.mean.total < 0.5 && diff.mean.lp > 0.5 && diff.mean.lm.unwrap() > 1.0);
 }
+
+/// A rigid motion `p ↦ rot·p + shift`.
+#[derive(Clone, Copy)]
+struct Rigid {
+    rot: Quat,
+    shift: Vec3,
+}
+
+impl Rigid {
+    const IDENTITY: Rigid = Rigid {
+        rot: Quat::IDENTITY,
+        shift: Vec3::ZERO,
+    };
+    /// `self ∘ other`: apply `other` first.
+    fn then_after(self, other: Rigid) -> Rigid {
+        Rigid {
+            rot: self.rot * other.rot,
+            shift: self.rot * other.shift + self.shift,
+        }
+    }
+}
+
+/// The clip played on continuously, as a character imitating it would move: each cycle is carried
+/// back to the first cycle's frame through the wraps in between, so the heading accumulates
+/// instead of snapping back and the root does not jump. Written from the frames themselves (the
+/// last frame's root and heading are where the next cycle's first frame continues from),
+/// independently of the environment's own bookkeeping.
+fn continuous_clip_state(s: &Skeleton, clip: &kinematics::Clip, t_s: f64, from_cycle: i64, out: &mut CharacterState) {
+    let (first, last) = (clip.frame_pose(0), clip.frame_pose(clip.num_frames() - 1));
+    let heading = kinematics::math::heading_rad;
+    let turn = Quat::from_rotation_y(heading(first.root_rot_world) - heading(last.root_rot_world));
+    let delta = clip.cycle_offset_m();
+    let mut carry = Rigid::IDENTITY;
+    for c in from_cycle + 1..=clip.locate(t_s).cycle {
+        // Cycle c's frame → cycle c−1's: undo the turn about cycle c's first root, land on the last root.
+        let start = first.root_pos_world_m + delta * c as f32;
+        let end = last.root_pos_world_m + delta * (c - 1) as f32;
+        let back = Rigid {
+            rot: turn.conjugate(),
+            shift: end - turn.conjugate() * start,
+        };
+        carry = carry.then_after(back);
+    }
+    clip.sample(t_s, s, &mut out.pose, &mut out.velocity);
+    out.pose.root_pos_world_m = carry.rot * out.pose.root_pos_world_m + carry.shift;
+    out.pose.root_rot_world = carry.rot * out.pose.root_rot_world;
+    out.velocity.root_linvel_world_m_per_s = carry.rot * out.velocity.root_linvel_world_m_per_s;
+    out.velocity.root_angvel_world_rad_per_s = carry.rot * out.velocity.root_angvel_world_rad_per_s;
+    out.update_world();
+}
+
+/// Drives an environment with the clip's own continuous motion for `wraps` cycles and more, from
+/// `t0_s`, and returns per step the motion term and `L_M` (`None` while the term is inactive).
+fn motion_term_along_the_reference(
+    name: &str,
+    t0_s: f64,
+    wraps: f64,
+    prefill: bool,
+    continuous_history: bool,
+) -> Vec<Option<(f32, f32)>> {
+    use std::sync::Arc;
+    let (s, clip) = load(name);
+    let mut config = sim::EnvConfig {
+        time_limit_s: 1000.0,
+        ..sim::EnvConfig::default()
+    };
+    config.reward = config.reward.with_motion(true);
+    config.reward.motion.prefill_history = prefill;
+    let (s, clip) = (Arc::new(s), Arc::new(clip));
+    let mut env = sim::ImitationEnv::new(s.clone(), clip.clone(), config, 3, 0).unwrap();
+    env.set_continuous_motion_history(continuous_history);
+    let mut obs = vec![0.0; env.observation_len()];
+    env.reset_at(t0_s, &mut obs);
+    let mut state = CharacterState::new(&s);
+    let c0 = clip.locate(t0_s).cycle;
+    continuous_clip_state(&s, &clip, t0_s, c0, &mut state);
+    // The reset moved the clip so that its root stands at x = z = 0 (and lifted it): the same offset
+    // places the continuous motion.
+    let anchor = env.reference_state().pose.root_pos_world_m - state.pose.root_pos_world_m;
+    let dt = 1.0 / env.config().sim.control_hz;
+    let steps = (wraps * clip.duration_s() / dt).ceil() as usize;
+    let mut out = Vec::with_capacity(steps);
+    for i in 1..=steps {
+        continuous_clip_state(&s, &clip, t0_s + i as f64 * dt, c0, &mut state);
+        state.pose.root_pos_world_m += anchor;
+        state.update_world();
+        let r = env.step_kinematic(&state, &mut obs);
+        out.push(r.terms.motion.zip(r.terms.errors.motion.map(|m| m.l_m)));
+    }
+    out
+}
+
+#[test]
+fn a_character_moving_exactly_as_the_reference_scores_a_perfect_motion_term_across_wraps() {
+    // walk turns 0.12 rad per cycle and advances ~1.5 m; run advances further per cycle. Each starts
+    // just after a wrap, so the prefilled past lies in the previous cycle.
+    for name in ["walk", "run"] {
+        for prefill in [true, false] {
+            let per_step = motion_term_along_the_reference(name, 0.1, 3.5, prefill, true);
+            let window_steps = 9; // T = 0.3 s at 30 Hz
+            for (i, m) in per_step.iter().enumerate() {
+                match m {
+                    Some((term, l_m)) => {
+                        assert!(
+                            *l_m < 2e-3 && *term > 0.9999,
+                            "{name} (prefill {prefill}) step {i}: L_M {l_m} m, term {term}"
+                        );
+                    }
+                    None => assert!(
+                        !prefill && i + 1 < window_steps,
+                        "{name} (prefill {prefill}): motion term inactive at step {i}"
+                    ),
+                }
+            }
+            let active = per_step.iter().filter(|m| m.is_some()).count();
+            assert!(active + window_steps > per_step.len(), "{name}: active on {active} of {} steps", per_step.len());
+        }
+    }
+}
+
+#[test]
+fn without_carrying_the_reference_history_across_wraps_the_same_motion_is_penalised() {
+    // Negative control of the test above: the same drive with the history left in the world frame
+    // it was recorded in. After each wrap the reference "moves" by the re-anchoring jump and the
+    // heading snap for T seconds, which no character can reproduce.
+    for name in ["walk", "run"] {
+        let per_step = motion_term_along_the_reference(name, 0.1, 3.5, true, false);
+        let worst = per_step.iter().flatten().map(|m| m.1).fold(0.0_f32, f32::max);
+        let bad = per_step.iter().flatten().filter(|m| m.1 > 2e-3).count();
+        eprintln!("{name} without the carried history: worst L_M {worst:.3} m, {bad} of {} steps off", per_step.len());
+        assert!(worst > 0.1, "{name}: expected the wrap to corrupt L_M, worst {worst} m");
+        assert!(bad >= 2 * 9, "{name}: expected at least two windows of corrupted steps, got {bad}");
+    }
+}
+

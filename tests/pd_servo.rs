@@ -204,3 +204,54 @@ fn passive_ragdoll_comes_to_rest_without_exploding() {
     assert!(final_speed < 0.1, "ragdoll still moving at {final_speed} m/s after 5 s");
     assert!(com_y > 0.0 && com_y < 0.4, "COM at {com_y} m: lying on the ground");
 }
+
+/// The knee's hinge angle in the simulation (rad; negative is flexion, limits [−π, 0]).
+fn knee_angle_rad(env: &ImitationEnv, knee: usize) -> f32 {
+    kinematics::math::revolute_angle_rad(env.sim_state().pose.joint_rot_local[knee])
+}
+
+#[test]
+fn a_knee_target_beyond_minus_pi_flexes_the_knee_and_its_wrapped_rotation_would_extend_it() {
+    let (s, walk) = load("walk");
+    let knee = s.joint_id("right_knee").expect("humanoid3d has a right knee").0;
+    let rest = kinematics::Pose::identity(s.num_joints());
+    let mut env = env_for(&s, walk.clone(), held_config());
+    let mut obs = vec![0.0; env.observation_len()];
+    let space = env.action_space().clone();
+    let dim = space
+        .dims
+        .iter()
+        .position(|d| d.joint == knee)
+        .expect("the knee has an action dimension");
+    // An action whose knee angle decodes to −4 rad (inside the action bounds, past the limit −π).
+    let mut action = vec![0.0; space.len()];
+    space.encode(&rest.joint_rot_local, &mut action);
+    let d = &space.dims[dim];
+    action[dim] = (-4.0 + d.offset) * d.scale;
+    assert!(action[dim] > d.low && action[dim] < d.high, "−4 rad lies inside the action bounds");
+    let mut targets = vec![Quat::IDENTITY; s.num_joints()];
+    space.decode(&action, &mut targets).unwrap();
+    let decoded = kinematics::math::revolute_angle_rad(targets[knee]);
+    assert!((decoded + std::f32::consts::PI).abs() < 0.01, "decoded knee target {decoded} rad, expected −π");
+
+    // Through the action path: the straight knee flexes towards the −π limit.
+    env.reset_at(0.0, &mut obs);
+    env.hold_in_air(&rest, 2.0);
+    for _ in 0..30 {
+        env.step(&action, &mut obs).unwrap();
+    }
+    let flexed = knee_angle_rad(&env, knee);
+    // Negative control: the same −4 rad handed over as a rotation wraps to +2.28 rad, which the
+    // servo reads as "extend" (clamped to the 0 limit): the knee stays straight.
+    let mut wrapped = targets.clone();
+    wrapped[knee] = Quat::from_rotation_z(-4.0);
+    env.reset_at(0.0, &mut obs);
+    env.hold_in_air(&rest, 2.0);
+    for _ in 0..30 {
+        env.step_with_targets(&wrapped, &mut obs);
+    }
+    let straight = knee_angle_rad(&env, knee);
+    eprintln!("knee after 1 s: clamped target {flexed:.3} rad, wrapped target {straight:.3} rad");
+    assert!(flexed < -2.0, "a −4 rad knee target must flex the knee, got {flexed} rad");
+    assert!(straight > -0.3, "the wrapped rotation must not flex it (negative control), got {straight} rad");
+}

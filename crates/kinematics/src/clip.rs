@@ -224,6 +224,24 @@ impl Clip {
         self.cycle_offset_m
     }
 
+    /// The rigid motion that carries a wrapping clip's cycle `cycle − 1` on into cycle `cycle`:
+    /// `p ↦ rotation · (p − end) + start`, where `end` is the root at the end of cycle `cycle − 1`
+    /// (last frame, offset `(cycle − 1)·Δ`) and `start` the root at the start of `cycle` (first
+    /// frame, offset `cycle·Δ`), and `rotation` turns about +y by the first frame's heading minus the
+    /// last frame's. Applied to positions sampled in cycle `cycle − 1`, it gives where they lie
+    /// relative to cycle `cycle` if the motion had carried on without the heading snap or the root
+    /// jump at the wrap (both are zero for a clip whose loop closes exactly). Returns
+    /// `(rotation, end, start)` (m, clip coordinates). Used to keep the motion term's reference
+    /// history continuous across wraps.
+    #[must_use]
+    pub fn cycle_seam(&self, cycle: i64) -> (glam::Quat, Vec3, Vec3) {
+        let (first, last) = (&self.poses[0], &self.poses[self.poses.len() - 1]);
+        let turn = crate::math::heading_rad(first.root_rot_world) - crate::math::heading_rad(last.root_rot_world);
+        let end = last.root_pos_world_m + self.cycle_offset_m * (cycle - 1) as f32;
+        let start = first.root_pos_world_m + self.cycle_offset_m * cycle as f32;
+        (glam::Quat::from_rotation_y(turn), end, start)
+    }
+
     /// The velocity filter cutoff in use (Hz), if any.
     #[must_use]
     pub fn vel_filter_cutoff_hz(&self) -> Option<f64> {

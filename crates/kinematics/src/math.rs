@@ -156,11 +156,19 @@ pub fn world_to_heading_of(q: Quat) -> Quat {
         return Quat::IDENTITY;
     }
     // Heading h: cos h = d.x/len, sin h = -d.z/len. Rotation by -h about y: (0, -sin(h/2), 0, cos(h/2)).
-    let c = d.x / len;
-    let half_cos = (0.5 * (1.0 + c)).max(0.0).sqrt();
-    let half_sin = (0.5 * (1.0 - c)).max(0.0).sqrt();
-    // sign(sin h) = sign(-d.z); sin(h/2) takes the sign of sin h for h in (-π, π].
-    let half_sin = if d.z > 0.0 { -half_sin } else { half_sin };
+    let (c, s) = (d.x / len, -d.z / len);
+    // Take the larger half-angle term from its square root and the other from sin h = 2·sin·cos:
+    // the square root of 1 − c alone loses every heading below ~3e-4 rad to f32 cancellation (and
+    // of 1 + c every heading that close to π). For h in (−π, π], cos(h/2) ≥ 0 and sin(h/2) has the
+    // sign of sin h.
+    let (half_sin, half_cos) = if c >= 0.0 {
+        let half_cos = (0.5 * (1.0 + c)).sqrt();
+        (s / (2.0 * half_cos), half_cos)
+    } else {
+        let half_sin = (0.5 * (1.0 - c)).sqrt();
+        let half_sin = if s < 0.0 { -half_sin } else { half_sin };
+        (half_sin, s / (2.0 * half_sin))
+    };
     Quat::from_xyzw(0.0, -half_sin, 0.0, half_cos)
 }
 
@@ -261,6 +269,21 @@ mod tests {
         for a in [-3.0_f32, -1.0, 0.0, 0.4, 2.5] {
             let q = Quat::from_rotation_y(a) * Quat::from_rotation_z(0.3);
             assert!((heading_rad(q) - a).abs() < 1e-5, "{a}");
+        }
+    }
+
+    #[test]
+    fn heading_rotation_without_trig_resolves_headings_near_zero_and_pi() {
+        // The half-angle formulas once took sin(h/2) from sqrt((1 − cos h)/2): in f32 every heading
+        // below ~3e-4 rad came out as 0 (and near π likewise), a visible error in the motion term.
+        use std::f32::consts::PI;
+        for a in [1e-6_f32, -1e-6, 1e-4, -1e-4, 3e-4, -3e-4, PI - 1e-4, -PI + 1e-4] {
+            let q = Quat::from_rotation_y(a) * Quat::from_rotation_x(0.3);
+            let h = world_to_heading_of(q);
+            let expect = world_to_heading(a);
+            // Quaternion components differ by half the angle error; both have w ≥ 0 here.
+            let err = 2.0 * (h.y - expect.y).abs().max((h.w - expect.w).abs());
+            assert!(err < 2e-6, "heading {a}: off by {err} rad");
         }
     }
 

@@ -139,6 +139,12 @@ pub struct MotionEncodingConfig {
     pub keypoints: Keypoints,
     /// Movement encoding. Default displacement.
     pub operator: Operator,
+    /// At reset, fill both histories with the reference's own last `T` seconds (the character starts
+    /// on the reference, so that is its past too): the term is then active from the first step and
+    /// the reward does not depend on the time since reset, which the policy does not observe. Off,
+    /// the term is absent for the first `T` seconds of every episode. Read by the environment.
+    /// Default on (`docs/motion-encoding.md` gives the measurement).
+    pub prefill_history: bool,
 }
 
 /// Default window `T` (s).
@@ -157,6 +163,7 @@ impl Default for MotionEncodingConfig {
             weight: DEFAULT_MOTION_WEIGHT,
             keypoints: Keypoints::AllJoints,
             operator: Operator::Displacement,
+            prefill_history: true,
         }
     }
 }

@@ -130,6 +130,16 @@ impl KeypointHistory {
     /// Records the keypoints of `world` at `t_s`. Allocation-free.
     pub fn push(&mut self, t_s: f64, world: &WorldPose, keypoints: &[JointId]) -> Result<(), MotionEncodingError> {
         debug_assert_eq!(keypoints.len(), self.num_keypoints);
+        let slot = self.next_slot(t_s)?;
+        let row = &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
+        for (dst, k) in row.iter_mut().zip(keypoints) {
+            *dst = world.joint_pos_world_m[k.0];
+        }
+        Ok(())
+    }
+
+    /// Claims the slot for a record at `t_s` (dropping the oldest when full) and stores its time.
+    fn next_slot(&mut self, t_s: f64) -> Result<usize, MotionEncodingError> {
         if self.len > 0 {
             let last_s = self.times_s[(self.start + self.len - 1) % self.capacity];
             if t_s - last_s < self.min_dt_s * (1.0 - 1e-6) {
@@ -149,10 +159,29 @@ impl KeypointHistory {
             s
         };
         self.times_s[slot] = t_s;
-        let row = &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints];
-        for (dst, k) in row.iter_mut().zip(keypoints) {
-            *dst = world.joint_pos_world_m[k.0];
+        Ok(slot)
+    }
+
+    /// Moves every stored position through `f` (a rigid motion of the world, for example): used when
+    /// the character whose history this is jumps in the world without moving (the reference is
+    /// re-anchored or its clip wraps), so that the history stays in the frame of its current pose.
+    /// Allocation-free.
+    pub fn map_positions(&mut self, f: impl Fn(Vec3A) -> Vec3A) {
+        for i in 0..self.len {
+            let slot = (self.start + i) % self.capacity;
+            for p in &mut self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints] {
+                *p = f(*p);
+            }
         }
+    }
+
+    /// Records keypoint positions given directly (`[num_keypoints]`, world frame) at `t_s`.
+    /// Allocation-free.
+    pub fn push_positions(&mut self, t_s: f64, positions_world_m: &[Vec3A]) -> Result<(), MotionEncodingError> {
+        debug_assert_eq!(positions_world_m.len(), self.num_keypoints);
+        let slot = self.next_slot(t_s)?;
+        self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints]
+            .copy_from_slice(positions_world_m);
         Ok(())
     }
 

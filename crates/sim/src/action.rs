@@ -55,6 +55,12 @@ pub struct ActionDim {
     pub low: f32,
     /// Normalised upper bound.
     pub high: f32,
+    /// For a revolute angle, the joint's limits `(low, high)` (rad): the decoded hinge target is
+    /// clamped to them before it becomes a rotation. The action bounds reach past the limits (by
+    /// `1.5·(hi − lo)` each side), and a hinge rotation past ±π wraps to the other side: a knee
+    /// target of −4 rad would become +2.28 rad and drive the knee towards extension, where DeepMimic
+    /// (which applies the angle itself) drives it into flexion.
+    pub limits_rad: Option<(f32, f32)>,
 }
 
 /// The action layout of a skeleton (36 dims for humanoid3d).
@@ -85,6 +91,7 @@ impl ActionSpace {
                         scale,
                         low: mid * scale - 1.0,
                         high: mid * scale + 1.0,
+                        limits_rad: None,
                     });
                     names.push(format!("{} angle", joint.name));
                     for (c, (axis, offset)) in [("x", 0.0), ("y", 0.0), ("z", -0.2)].into_iter().enumerate() {
@@ -95,6 +102,7 @@ impl ActionSpace {
                             scale: 1.0,
                             low: -1.0 + offset,
                             high: 1.0 + offset,
+                            limits_rad: None,
                         });
                         names.push(format!("{} axis {axis}", joint.name));
                     }
@@ -109,6 +117,7 @@ impl ActionSpace {
                         scale,
                         low: -1.0,
                         high: 1.0,
+                        limits_rad: Some((l.low_rad, l.high_rad)),
                     });
                     names.push(format!("{} angle", joint.name));
                 }
@@ -153,7 +162,8 @@ impl ActionSpace {
         }
     }
 
-    /// Decodes a normalised action into targets (clamped to the bounds). Allocation-free.
+    /// Decodes a normalised action into targets (clamped to the bounds; hinge angles also to the
+    /// joint limits, see [`ActionDim::limits_rad`]). Allocation-free.
     pub fn decode(&self, action: &[f32], targets: &mut [Quat]) -> Result<(), ActionError> {
         if action.len() != self.dims.len() {
             return Err(ActionError::Length {
@@ -183,7 +193,11 @@ impl ActionSpace {
                 targets[d.joint] = Quat::from_axis_angle(axis, theta);
                 i += 4;
             } else {
-                targets[d.joint] = Quat::from_rotation_z(raw(i));
+                let angle = match d.limits_rad {
+                    Some((lo, hi)) => raw(i).clamp(lo, hi),
+                    None => raw(i),
+                };
+                targets[d.joint] = Quat::from_rotation_z(angle);
                 i += 1;
             }
         }

@@ -10,6 +10,12 @@
 //! - **Re-anchoring**: when a wrapping clip starts a new cycle, the reference root's x and z are set to
 //!   the simulated root's (DeepMimic's `sync_char_root_pos`; the heading is not synced). The PyBullet
 //!   port lacks this and its root and end-effector terms collapse as the character drifts.
+//! - **Motion history**: the motion term compares where keypoints went over the last `T` seconds.
+//!   Re-anchoring and the clip's heading snap at a wrap move the reference without it moving, so the
+//!   reference's recorded keypoints are carried along with it ([`Clip::cycle_seam`] and the change of
+//!   anchor): its history stays the continuous motion that a character imitating it performs. With
+//!   [`reward::MotionEncodingConfig::prefill_history`], a reset fills both histories with the
+//!   reference's own past, so the term is active from the first step.
 //! - **Endings** ([`StepOutcome`]): a fall (a fall-contact body touches the ground: reward 0), the clip
 //!   ending (`Loop: none`), the time limit (the only one a learner should bootstrap), and divergence
 //!   (non-finite state or body speeds above the bound: reward 0, counted, never a panic).
@@ -120,6 +126,10 @@ pub struct ImitationEnv {
     counts: EpisodeCounts,
     /// Largest joint stretch the solver left during the last control step, before projection (m).
     stretch_m: f32,
+    /// Carry the reference's motion history along when it is re-anchored or its clip wraps.
+    continuous_history: bool,
+    /// Scratch state for sampling the reference's past at reset.
+    scratch: CharacterState,
 }
 
 impl ImitationEnv {
@@ -159,6 +169,7 @@ impl ImitationEnv {
         rng.set_stream(stream);
         let n = skeleton.num_joints();
         let history = reward.motion_history(1.0 / s.control_hz);
+        let scratch = CharacterState::new(&skeleton);
         Ok(ImitationEnv {
             fall_body: skeleton.bodies.iter().map(|b| b.fall_contact).collect(),
             sim: CharacterState::new(&skeleton),
@@ -181,6 +192,8 @@ impl ImitationEnv {
             cycle: 0,
             counts: EpisodeCounts::default(),
             stretch_m: 0.0,
+            continuous_history: true,
+            scratch,
         })
     }
 
@@ -287,6 +300,15 @@ impl ImitationEnv {
         self.world.bodies[self.humanoid.bodies[0]].set_body_type(rapier3d::prelude::RigidBodyType::Fixed, true);
     }
 
+    /// Whether the reference's motion history is carried along when the reference is re-anchored or
+    /// its clip wraps (default on). Off, the history keeps the world positions recorded before the
+    /// jump, so for `T` seconds after each wrap the reference's "movement" includes the jump: the
+    /// defect this mechanism removes. Only for negative controls in tests and measurements.
+    #[doc(hidden)]
+    pub fn set_continuous_motion_history(&mut self, on: bool) {
+        self.continuous_history = on;
+    }
+
     /// Sets the time limit of the current and later episodes (s): a curriculum hook.
     pub fn set_time_limit_s(&mut self, limit_s: f64) {
         self.time_limit_s = limit_s;
@@ -356,11 +378,46 @@ impl ImitationEnv {
         self.targets.copy_from_slice(&self.reference.pose.joint_rot_local);
         set_targets(&mut self.world, &self.humanoid, skeleton, &self.targets);
         self.history.clear();
+        if self.reward.config().motion.prefill_history {
+            self.prefill_history();
+        }
         let _ = self
             .reward
             .motion()
             .record(&mut self.history, 0.0, &self.sim.world, &self.reference.world);
         write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
+    }
+
+    /// Records the reference's last `T` seconds (at the control period, before the current time) in
+    /// both histories: the character starts on the reference, so that is its past too. Samples in an
+    /// earlier cycle of a wrapping clip are carried across the seams in between, as
+    /// [`Self::update_reference`] carries the history at a wrap. Allocation-free.
+    fn prefill_history(&mut self) {
+        let skeleton = &*self.skeleton;
+        let motion = self.reward.motion();
+        let dt = 1.0 / self.config.sim.control_hz;
+        let steps = (motion.config.window_s / dt - 1e-9).ceil().max(0.0) as i64;
+        let now_cycle = self.clip.locate(self.t_ref_s).cycle;
+        let wraps = self.clip.loop_mode() == LoopMode::Wrap;
+        for k in (1..=steps).rev() {
+            let t = self.t_ref_s - k as f64 * dt;
+            let pose = &mut self.scratch.pose;
+            self.clip.sample_pose(t, skeleton, pose);
+            pose.root_pos_world_m += self.ref_offset_m;
+            self.scratch.world.update_positions(pose);
+            if wraps {
+                let offset = glam::Vec3A::from(self.ref_offset_m);
+                for c in self.clip.locate(t).cycle + 1..=now_cycle {
+                    let (turn, end, start) = self.clip.cycle_seam(c);
+                    let (end, start) = (glam::Vec3A::from(end) + offset, glam::Vec3A::from(start) + offset);
+                    for p in &mut self.scratch.world.joint_pos_world_m {
+                        *p = turn * (*p - end) + start;
+                    }
+                }
+            }
+            let t_episode = -(k as f64) * dt;
+            let _ = motion.record(&mut self.history, t_episode, &self.scratch.world, &self.scratch.world);
+        }
     }
 
     /// One control step with a normalised action (see [`crate::action`]); writes the next observation.
@@ -375,6 +432,21 @@ impl ImitationEnv {
     pub fn step_with_targets(&mut self, targets: &[Quat], obs: &mut [f32]) -> StepResult {
         self.targets.copy_from_slice(targets);
         self.step_targets(obs)
+    }
+
+    /// One control step without physics: the simulated character is placed in `state` (pose and
+    /// velocities; its world placement is recomputed), then the reference advances and the reward is
+    /// computed as after a physics step. No fall is detected. For tests and tools that drive the
+    /// character along a known motion (the reward's behaviour over whole episodes, wraps included).
+    pub fn step_kinematic(&mut self, state: &CharacterState, obs: &mut [f32]) -> StepResult {
+        self.sim.pose.copy_from(&state.pose);
+        self.sim.velocity.copy_from(&state.velocity);
+        self.sim.update_world();
+        self.humanoid.set_state(&mut self.world, &self.sim.world);
+        let dt_control = 1.0 / self.config.sim.control_hz;
+        self.t_ref_s += dt_control;
+        self.t_episode_s += dt_control;
+        self.finish_step(false, obs)
     }
 
     fn step_targets(&mut self, obs: &mut [f32]) -> StepResult {
@@ -414,6 +486,11 @@ impl ImitationEnv {
         self.humanoid
             .read(&self.world, &mut self.sim.pose, &mut self.sim.velocity);
         self.sim.update_world();
+        self.finish_step(fell, obs)
+    }
+
+    /// The part of a step after the character has moved: reference, observation, reward, ending.
+    fn finish_step(&mut self, fell: bool, obs: &mut [f32]) -> StepResult {
         self.update_reference();
         write_observation(&self.sim.world, self.clip.phase(self.t_ref_s) as f32, obs);
 
@@ -441,17 +518,29 @@ impl ImitationEnv {
     }
 
     /// Samples the reference at the current time, re-anchoring its root x/z to the simulation's at
-    /// each new cycle of a wrapping clip.
+    /// each new cycle of a wrapping clip, and carries the reference's motion history across the wrap
+    /// (the clip's seam, then the change of anchor).
     fn update_reference(&mut self) {
         let skeleton = &*self.skeleton;
         self.reference.set_from_clip(&self.clip, self.t_ref_s, skeleton);
         let cycle = self.clip.locate(self.t_ref_s).cycle;
         if self.clip.loop_mode() == LoopMode::Wrap && cycle != self.cycle {
-            self.cycle = cycle;
+            let old_offset = glam::Vec3A::from(self.ref_offset_m);
             let sim_root = self.sim.pose.root_pos_world_m;
             let clip_root = self.reference.pose.root_pos_world_m;
             self.ref_offset_m.x = sim_root.x - clip_root.x;
             self.ref_offset_m.z = sim_root.z - clip_root.z;
+            if self.continuous_history {
+                let new_offset = glam::Vec3A::from(self.ref_offset_m);
+                // Normally one seam; a control period longer than the clip would cross several.
+                for c in self.cycle + 1..=cycle {
+                    let (turn, end, start) = self.clip.cycle_seam(c);
+                    let from = glam::Vec3A::from(end) + old_offset;
+                    let to = glam::Vec3A::from(start) + if c == cycle { new_offset } else { old_offset };
+                    self.history.reference.map_positions(|p| turn * (p - from) + to);
+                }
+            }
+            self.cycle = cycle;
         }
         self.reference.pose.root_pos_world_m += self.ref_offset_m;
         self.reference.world.ground_height_m = self.ref_offset_m.y;

@@ -9,7 +9,9 @@
 //!   the parent joint frame, which is exactly the impulse joint's own angular error, so the
 //!   equilibrium is the target rotation.
 //! - Revolute targets are the hinge angle, clamped to the joint's limits (the limit is enforced; a
-//!   target past it would only press the joint into it with the full torque).
+//!   target past it would only press the joint into it with the full torque). A target given as a
+//!   rotation is read in `(−π, π]`, so an angle past −π has already wrapped by then: the action
+//!   decoder clamps the angle before it becomes a rotation ([`crate::ActionDim::limits_rad`]).
 //! - **Torque limits are per axis**: each of the three motor axes is clamped to DeepMimic's
 //!   `TorqueLim`, a box instead of DeepMimic's ball on the torque vector. A spherical joint can thus
 //!   exert up to √3× the limit along a diagonal (the PyBullet port does the same).
@@ -41,8 +43,9 @@ pub fn set_targets(world: &mut PhysicsWorld, humanoid: &Humanoid, skeleton: &Ske
             }
             JointKind::Revolute => {
                 if let Some(ij) = world.impulse_joints.get_mut(handle, false) {
-                    ij.data
-                        .set_motor_position(JointAxis::AngX, revolute_angle_rad(targets[j]), kp, kd);
+                    let l = joint.limits_rad[0];
+                    let angle = revolute_angle_rad(targets[j]).clamp(l.low_rad, l.high_rad);
+                    ij.data.set_motor_position(JointAxis::AngX, angle, kp, kd);
                 }
             }
             JointKind::Root | JointKind::Fixed => {}
