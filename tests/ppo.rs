@@ -2,7 +2,7 @@
 //! policy to a target, reward `exp(−4·‖x − target‖²)` per step, 40-step episodes. An untrained policy
 //! scores about 0.1 per step (measured 0.09); the trained one must reach 0.75 within 60k samples
 //! (measured 0.86, under a second).
-use ppo::{Ending, EpisodeStats, PpoConfig, VecEnvironment};
+use ppo::{Ending, EpisodeStats, PpoConfig, SegmentEnd, VecEnvironment};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -101,7 +101,7 @@ impl VecEnvironment for PointEnv {
                 self.done.push(EpisodeStats {
                     return_: self.episode_return[i],
                     length: HORIZON,
-                    fell: false,
+                    end: SegmentEnd::TimeLimit,
                 });
                 self.reset(i);
             } else {
@@ -121,6 +121,23 @@ impl VecEnvironment for PointEnv {
     }
     fn drain_episodes(&mut self) -> Vec<EpisodeStats> {
         std::mem::take(&mut self.done)
+    }
+    fn close_segments(&mut self) -> Vec<EpisodeStats> {
+        let open = (0..self.n)
+            .filter(|&i| self.steps[i] > 0)
+            .map(|i| EpisodeStats {
+                return_: self.episode_return[i],
+                length: self.steps[i],
+                end: SegmentEnd::Truncated,
+            })
+            .collect();
+        // The next rollout resets every point.
+        self.steps.fill(0);
+        self.episode_return.fill(0.0);
+        open
+    }
+    fn control_period_s(&self) -> f64 {
+        0.1
     }
     fn rng_positions(&self) -> Vec<u128> {
         vec![self.rng.get_word_pos()]
@@ -352,5 +369,199 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
     std::fs::write(&csv, "iteration,samples\n1,2\n").unwrap();
     let err = MetricsWriter::open(&dir).err().unwrap().to_string();
     assert!(err.contains("metrics.csv") && err.contains("columns"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// Environments with fixed endings: environment `i` ends its episode every `period[i]` steps in
+/// the way `end[i]` says (or never), with reward `reward[i]` on every step.
+struct ScriptedEnv {
+    period: Vec<Option<usize>>,
+    end: Vec<SegmentEnd>,
+    reward: Vec<f32>,
+    steps: Vec<usize>,
+    running_return: Vec<f32>,
+    obs: Vec<f32>,
+    rewards: Vec<f32>,
+    endings: Vec<Ending>,
+    done: Vec<EpisodeStats>,
+}
+
+impl ScriptedEnv {
+    fn new() -> Self {
+        let n = 5;
+        ScriptedEnv {
+            period: vec![Some(10), Some(25), Some(40), None, Some(7)],
+            end: vec![
+                SegmentEnd::Fell,
+                SegmentEnd::ClipEnded,
+                SegmentEnd::TimeLimit,
+                SegmentEnd::Truncated,
+                SegmentEnd::Diverged,
+            ],
+            reward: vec![0.5, 1.0, 0.25, 0.1, 0.0],
+            steps: vec![0; n],
+            running_return: vec![0.0; n],
+            obs: vec![0.0; n * 3],
+            rewards: vec![0.0; n],
+            endings: vec![Ending::None; n],
+            done: Vec::new(),
+        }
+    }
+}
+
+impl VecEnvironment for ScriptedEnv {
+    fn num_envs(&self) -> usize {
+        self.period.len()
+    }
+    fn observation_len(&self) -> usize {
+        3
+    }
+    fn action_len(&self) -> usize {
+        1
+    }
+    fn action_bounds(&self) -> (Vec<f32>, Vec<f32>) {
+        (vec![-1.0], vec![1.0])
+    }
+    fn fixed_normalization(&self) -> Vec<(usize, f32, f32)> {
+        vec![(0, 0.5, 2.0)]
+    }
+    fn reset_all(&mut self) {
+        self.steps.fill(0);
+        self.running_return.fill(0.0);
+    }
+    fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+    fn step(&mut self, _actions: &[f32]) -> anyhow::Result<()> {
+        for i in 0..self.num_envs() {
+            self.steps[i] += 1;
+            self.rewards[i] = self.reward[i];
+            self.running_return[i] += self.reward[i];
+            self.endings[i] = Ending::None;
+            if self.period[i].is_some_and(|p| self.steps[i] == p) {
+                self.endings[i] = match self.end[i] {
+                    SegmentEnd::TimeLimit => Ending::Truncated,
+                    _ => Ending::Terminal,
+                };
+                self.done.push(EpisodeStats {
+                    return_: self.running_return[i],
+                    length: self.steps[i],
+                    end: self.end[i],
+                });
+                self.steps[i] = 0;
+                self.running_return[i] = 0.0;
+            }
+        }
+        Ok(())
+    }
+    fn rewards(&self) -> &[f32] {
+        &self.rewards
+    }
+    fn endings(&self) -> &[Ending] {
+        &self.endings
+    }
+    fn final_observations(&self) -> &[f32] {
+        &self.obs
+    }
+    fn drain_episodes(&mut self) -> Vec<EpisodeStats> {
+        std::mem::take(&mut self.done)
+    }
+    fn close_segments(&mut self) -> Vec<EpisodeStats> {
+        let open = (0..self.num_envs())
+            .filter(|&i| self.steps[i] > 0)
+            .map(|i| EpisodeStats {
+                return_: self.running_return[i],
+                length: self.steps[i],
+                end: SegmentEnd::Truncated,
+            })
+            .collect();
+        self.reset_all();
+        open
+    }
+    fn control_period_s(&self) -> f64 {
+        0.1
+    }
+    fn rng_positions(&self) -> Vec<u128> {
+        Vec::new()
+    }
+    fn set_rng_positions(&mut self, _positions: &[u128]) {}
+}
+
+#[test]
+fn training_statistics_count_every_segment_and_every_kind_of_ending() {
+    // 64 steps per environment: env 0 falls at 10, 20, …, 60 then runs 4 more steps; env 1 ends the
+    // clip at 25 and 50 (+14); env 2 reaches its time limit at 40 (+24); env 3 never ends (64); env 4
+    // diverges every 7 steps (9 times, +1). That is 23 segments: 6 falls, 9 divergences, 2 clip ends,
+    // 1 time limit and 5 still running when the rollout ends.
+    let config = PpoConfig {
+        num_envs: 5,
+        num_steps: 64,
+        minibatch_size: 64,
+        hidden: vec![8],
+        test_every: 0,
+        ..PpoConfig::default()
+    };
+    let mut trainer = ppo::train::Trainer::new(config, ScriptedEnv::new());
+    for _ in 0..2 {
+        let (s, _) = trainer.iteration().unwrap();
+        let n = 23.0;
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+        assert_eq!(s.segments, 23);
+        assert!(close(s.fall_fraction, 6.0 / n), "fall_fraction {}", s.fall_fraction);
+        assert!(close(s.diverged_fraction, 9.0 / n), "diverged_fraction {}", s.diverged_fraction);
+        assert!(close(s.clip_end_fraction, 2.0 / n), "clip_end_fraction {}", s.clip_end_fraction);
+        assert!(close(s.time_limit_fraction, 1.0 / n), "time_limit_fraction {}", s.time_limit_fraction);
+        assert!(close(s.truncated_fraction, 5.0 / n), "truncated_fraction {}", s.truncated_fraction);
+        assert!(close(s.episode_length, 320.0 / n), "episode_length {}", s.episode_length);
+        assert!(close(s.survival_s, 32.0 / n), "survival_s {}", s.survival_s);
+        // Every step's reward lands in exactly one segment: 64 × (0.5 + 1 + 0.25 + 0.1 + 0).
+        assert!(close(s.train_return, 64.0 * 1.85 / n), "train_return {}", s.train_return);
+        assert!(close(s.mean_reward, 1.85 / 5.0), "mean_reward {}", s.mean_reward);
+        // The episodes that ended alone (what the statistics once reported) say something else:
+        // falls would be 6 of 18, and the never-ending environment would not exist.
+        assert!(!close(s.fall_fraction, 6.0 / 18.0));
+    }
+}
+
+#[test]
+fn every_motion_term_knob_is_set_from_a_config_table_or_flags_and_reaches_the_reward() {
+    use clap::Parser;
+    let dir = std::env::temp_dir().join(format!("mimic-motion-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let resolve = |name: &str, text: &str, flags: &[&str]| {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let mut args = vec!["ppo", "--config", path.to_str().unwrap()];
+        args.extend_from_slice(flags);
+        ppo::cli::Cli::try_parse_from(args).unwrap().resolve()
+    };
+    let table = "[motion]\nenabled = true\nweight = 0.1\nwindow_s = 0.5\nscale = 200.0\noperator = \"cross\"\n\
+                 keypoints = { named = [\"right_wrist\", \"left_ankle\"] }\nprefill_history = false\n";
+    let c = resolve("table.toml", table, &[]).unwrap();
+    let m = &c.motion;
+    assert!(m.enabled && !m.prefill_history);
+    assert_eq!((m.weight, m.window_s, m.scale), (0.1, 0.5, 200.0));
+    assert_eq!(m.operator, reward::Operator::Cross);
+    assert_eq!(
+        m.keypoints,
+        reward::Keypoints::Named(vec!["right_wrist".into(), "left_ankle".into()])
+    );
+    assert_eq!(ppo::run::env_config(&c).reward.motion, *m, "the environment's reward gets the table");
+    // The resolved config (what config.json and checkpoints hold) reads back the same.
+    let json = serde_json::to_string(&c).unwrap();
+    assert_eq!(serde_json::from_str::<PpoConfig>(&json).unwrap(), c);
+    // `motion = true` (and the older runs' `"motion": false`) still read.
+    let c = resolve("bool.toml", "motion = true\n", &[]).unwrap();
+    assert!(c.motion.enabled && c.motion.weight == reward::config::DEFAULT_MOTION_WEIGHT);
+    assert!(!serde_json::from_str::<PpoConfig>("{\"motion\": false}").unwrap().motion.enabled);
+    // Flags override the file and switch the term on.
+    let c = resolve("empty.toml", "", &["--motion-weight", "0.3", "--motion-window", "0.2"]).unwrap();
+    assert!(c.motion.enabled);
+    assert_eq!((c.motion.weight, c.motion.window_s), (0.3, 0.2));
+    // Unknown keys and bad values are errors that name them.
+    let err = format!("{:#}", resolve("typo.toml", "[motion]\nwieght = 0.1\n", &[]).unwrap_err());
+    assert!(err.contains("typo.toml") && err.contains("wieght"), "{err}");
+    let err = format!("{:#}", resolve("neg.toml", "[motion]\nwindow_s = -1.0\n", &[]).unwrap_err());
+    assert!(err.contains("motion.window_s"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -37,7 +37,7 @@ pub struct Cli {
     #[arg(long)]
     pub eval: Option<PathBuf>,
     /// Episodes for --eval.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 32)]
     pub episodes: usize,
     /// A TOML or JSON file with any PpoConfig fields; flags override it.
     #[arg(long)]
@@ -57,9 +57,19 @@ pub struct Cli {
     /// Reward preset.
     #[arg(long, value_enum)]
     pub reward_preset: Option<PresetArg>,
-    /// Add the motion-encoding term to the reward.
+    /// Add the motion-encoding term to the reward (other settings in the `[motion]` table of
+    /// `--config`).
     #[arg(long)]
     pub motion: bool,
+    /// Weight `w_m` of the motion term next to DeepMimic's (which sum to 1); implies --motion.
+    #[arg(long)]
+    pub motion_weight: Option<f32>,
+    /// Window `T` of the motion term (s); implies --motion.
+    #[arg(long)]
+    pub motion_window: Option<f64>,
+    /// Scale `k_m` of the motion term (1/m²); implies --motion.
+    #[arg(long)]
+    pub motion_scale: Option<f32>,
     /// DeepMimic's episode-length curriculum (0.5 s → 20 s).
     #[arg(long)]
     pub curriculum: bool,
@@ -150,7 +160,17 @@ impl Cli {
         if let Some(hz) = self.sim_hz {
             c.sim.sim_hz = hz;
         }
-        c.motion |= self.motion;
+        if let Some(w) = self.motion_weight {
+            c.motion.weight = w;
+        }
+        if let Some(t) = self.motion_window {
+            c.motion.window_s = t;
+        }
+        if let Some(k) = self.motion_scale {
+            c.motion.scale = k;
+        }
+        c.motion.enabled |=
+            self.motion || self.motion_weight.is_some() || self.motion_window.is_some() || self.motion_scale.is_some();
         c.curriculum |= self.curriculum;
         c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
         Ok(c)
@@ -163,7 +183,7 @@ impl Cli {
             let clip = std::path::Path::new(&c.clip)
                 .file_stem()
                 .map_or_else(|| c.clip.clone(), |s| s.to_string_lossy().into_owned());
-            PathBuf::from("runs").join(format!("{clip}-s{}{}", c.seed, if c.motion { "-motion" } else { "" }))
+            PathBuf::from("runs").join(format!("{clip}-s{}{}", c.seed, if c.motion.enabled { "-motion" } else { "" }))
         })
     }
 }

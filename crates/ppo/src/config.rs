@@ -70,16 +70,24 @@ pub struct PpoConfig {
     pub curriculum: bool,
     /// Samples over which the curriculum reaches its end. DeepMimic: 32,000,000.
     pub curriculum_samples: u64,
-    /// Switch the motion-encoding reward term on.
-    pub motion: bool,
+    /// The motion-encoding reward term: `motion = true` switches it on with its defaults; a
+    /// `[motion]` table sets any of its fields (`enabled`, `weight`, `window_s`, `scale`,
+    /// `operator` = `displacement` | `cross`, `keypoints` = `all_joints` | `end_effectors` |
+    /// `{ named = [..] }`, `prefill_history`), unknown keys rejected. Saved as a table.
+    #[serde(deserialize_with = "motion_bool_or_table")]
+    pub motion: reward::MotionEncodingConfig,
     /// Reward preset: `code` (DeepMimic 2018 code) or `paper`.
     pub reward_preset: String,
     /// Write a checkpoint every this many iterations (and at the end).
     pub checkpoint_every: usize,
     /// Run deterministic test episodes every this many iterations (0 = never during training).
     pub test_every: usize,
-    /// Test episodes per evaluation (each up to `test_episode_s`).
+    /// Test episodes per periodic test (each up to `test_episode_s`), from start phases spread
+    /// evenly over the clip (`i / N`), the same for every run.
     pub test_episodes: usize,
+    /// Episodes of the final evaluation when a run reaches its sample budget (written to
+    /// `evaluation.json`; 0 = none).
+    pub final_episodes: usize,
     /// Length of a test episode (s). DeepMimic: 20.
     pub test_episode_s: f64,
     /// Physics of the environments (rate, solver, joint projection, friction, control rate): saved
@@ -114,15 +122,35 @@ impl Default for PpoConfig {
             normalizer_samples: 1_000_000,
             curriculum: false,
             curriculum_samples: 32_000_000,
-            motion: false,
+            motion: reward::MotionEncodingConfig::default(),
             reward_preset: "code".into(),
             checkpoint_every: 10,
             test_every: 20,
-            test_episodes: 4,
+            test_episodes: 8,
+            final_episodes: 32,
             test_episode_s: 20.0,
             sim: sim::SimConfig::default(),
         }
     }
+}
+
+/// Reads `motion` as either a bool (the term on or off, other fields at their defaults) or a full
+/// [`reward::MotionEncodingConfig`] table.
+fn motion_bool_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<reward::MotionEncodingConfig, D::Error> {
+    struct V;
+    impl<'de> serde::de::Visitor<'de> for V {
+        type Value = reward::MotionEncodingConfig;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("true, false, or a table of motion-term settings")
+        }
+        fn visit_bool<E: serde::de::Error>(self, on: bool) -> Result<Self::Value, E> {
+            Ok(reward::MotionEncodingConfig::default().with_enabled(on))
+        }
+        fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<Self::Value, A::Error> {
+            reward::MotionEncodingConfig::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+        }
+    }
+    d.deserialize_any(V)
 }
 
 impl PpoConfig {
@@ -156,6 +184,23 @@ impl PpoConfig {
         pos("actor_lr", self.actor_lr > 0.0 && self.actor_lr.is_finite())?;
         pos("critic_lr", self.critic_lr > 0.0 && self.critic_lr.is_finite())?;
         pos("checkpoint_every", self.checkpoint_every > 0)?;
+        pos("test_episodes", self.test_episodes > 0)?;
+        pos(
+            "test_episode_s",
+            self.test_episode_s.is_finite() && self.test_episode_s > 0.0,
+        )?;
+        let m = &self.motion;
+        if !(m.window_s.is_finite() && m.window_s > 0.0 && m.window_s <= 10.0) {
+            return Err(format!(
+                "motion.window_s: expected a window in (0, 10] seconds, found {}",
+                m.window_s
+            ));
+        }
+        for (name, v) in [("motion.weight", m.weight), ("motion.scale", m.scale)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name}: expected a finite non-negative number, found {v}"));
+            }
+        }
         if !["code", "paper"].contains(&self.reward_preset.as_str()) {
             return Err(format!(
                 "reward_preset: expected \"code\" or \"paper\", found {:?}",

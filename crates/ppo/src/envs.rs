@@ -8,15 +8,48 @@ use sim::{EnvConfig, StepOutcome, VecEnv};
 
 use crate::gae::Ending;
 
-/// Statistics of one finished episode.
+/// How a training segment (the part of an episode inside one iteration) ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SegmentEnd {
+    /// The character fell (terminal).
+    Fell,
+    /// The simulation blew up (terminal, counted apart from falls).
+    Diverged,
+    /// A one-shot clip ended (terminal).
+    ClipEnded,
+    /// The episode's time limit (bootstrapped).
+    TimeLimit,
+    /// Still running when the iteration's rollout ended (bootstrapped; every iteration starts from
+    /// fresh resets, so this is where a good policy's episodes end).
+    #[default]
+    Truncated,
+}
+
+impl SegmentEnd {
+    /// The ending of a step outcome, `None` while the episode runs.
+    #[must_use]
+    pub fn of(outcome: StepOutcome) -> Option<SegmentEnd> {
+        match outcome {
+            StepOutcome::Running => None,
+            StepOutcome::Fell => Some(SegmentEnd::Fell),
+            StepOutcome::Diverged => Some(SegmentEnd::Diverged),
+            StepOutcome::ClipEnded => Some(SegmentEnd::ClipEnded),
+            StepOutcome::TimeLimit => Some(SegmentEnd::TimeLimit),
+        }
+    }
+}
+
+/// Statistics of one training segment: an episode, or the part of one that an iteration's rollout
+/// held (every segment counts, so statistics describe all of the policy's behaviour, not only the
+/// episodes that ended).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EpisodeStats {
     /// Sum of rewards.
     pub return_: f32,
     /// Control steps.
     pub length: usize,
-    /// Whether it ended by falling (or diverging).
-    pub fell: bool,
+    /// How it ended.
+    pub end: SegmentEnd,
 }
 
 /// N environments stepped together with flat `[num_envs, …]` buffers.
@@ -45,6 +78,11 @@ pub trait VecEnvironment {
     fn final_observations(&self) -> &[f32];
     /// Episodes finished since the last call.
     fn drain_episodes(&mut self) -> Vec<EpisodeStats>;
+    /// The segments still running, as [`SegmentEnd::Truncated`]; their counts restart (the trainer
+    /// calls this when a rollout ends).
+    fn close_segments(&mut self) -> Vec<EpisodeStats>;
+    /// Seconds of simulated time per step (the control period).
+    fn control_period_s(&self) -> f64;
     /// Per-environment RNG positions (saved in checkpoints).
     fn rng_positions(&self) -> Vec<u128>;
     /// Restores RNG positions.
@@ -138,11 +176,11 @@ impl VecEnvironment for ImitationVecEnv {
             };
             self.running_return[i] += self.inner.rewards[i];
             self.running_len[i] += 1;
-            if o.is_done() {
+            if let Some(end) = SegmentEnd::of(o) {
                 self.finished.push(EpisodeStats {
                     return_: self.running_return[i],
                     length: self.running_len[i],
-                    fell: matches!(o, StepOutcome::Fell | StepOutcome::Diverged),
+                    end,
                 });
                 self.running_return[i] = 0.0;
                 self.running_len[i] = 0;
@@ -180,6 +218,22 @@ impl VecEnvironment for ImitationVecEnv {
     }
     fn drain_episodes(&mut self) -> Vec<EpisodeStats> {
         std::mem::take(&mut self.finished)
+    }
+    fn close_segments(&mut self) -> Vec<EpisodeStats> {
+        let open = (0..self.inner.len())
+            .filter(|&i| self.running_len[i] > 0)
+            .map(|i| EpisodeStats {
+                return_: self.running_return[i],
+                length: self.running_len[i],
+                end: SegmentEnd::Truncated,
+            })
+            .collect();
+        self.running_return.fill(0.0);
+        self.running_len.fill(0);
+        open
+    }
+    fn control_period_s(&self) -> f64 {
+        1.0 / self.inner.envs()[0].config().sim.control_hz
     }
     fn rng_positions(&self) -> Vec<u128> {
         self.inner.envs().iter().map(sim::ImitationEnv::rng_word_pos).collect()

@@ -36,11 +36,12 @@ pub mod gae;
 pub mod metrics;
 pub mod normalizer;
 pub mod policy;
+pub mod report;
 pub mod run;
 pub mod train;
 pub mod update;
 
 pub use config::{OptimizerConfig, PpoConfig};
-pub use envs::{EpisodeStats, ImitationVecEnv, VecEnvironment};
+pub use envs::{EpisodeStats, ImitationVecEnv, SegmentEnd, VecEnvironment};
 pub use gae::{Ending, compute_gae};
 pub use normalizer::Normalizer;

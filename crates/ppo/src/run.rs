@@ -75,7 +75,10 @@ pub fn env_config(config: &PpoConfig) -> EnvConfig {
         Preset::DeepMimic2018Code
     };
     EnvConfig {
-        reward: RewardConfig::preset(preset).with_motion(config.motion),
+        reward: RewardConfig {
+            motion: config.motion.clone(),
+            ..RewardConfig::preset(preset)
+        },
         sim: config.sim.clone(),
         ..EnvConfig::default()
     }
@@ -120,15 +123,9 @@ pub fn evaluate_trainer(
     let c = &trainer.config;
     let mut env = env_config(c);
     env.reward = env.reward.with_motion(false);
-    evaluate(
-        skeleton,
-        clip,
-        &env,
-        c.test_episode_s,
-        episodes,
-        c.seed ^ 0x7e57,
-        &mut |obs| trainer.act_deterministic(obs),
-    )
+    evaluate(skeleton, clip, &env, c.test_episode_s, episodes, &mut |obs| {
+        trainer.act_deterministic(obs)
+    })
 }
 
 /// The configuration saved in a run directory's checkpoint, with an optional new sample budget.
@@ -186,10 +183,16 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
         }
         let (s, _) = trainer.iteration()?;
         let terms = trainer.envs.drain_reward_terms().unwrap_or([f32::NAN; 6]);
-        let mut test = (f64::NAN, f64::NAN);
+        let mut test = [f64::NAN; 5];
         if config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
             let e = evaluate_trainer(&trainer, &skeleton, &clip, config.test_episodes)?;
-            test = (e.mean_return, e.normalized_return);
+            test = [
+                e.mean_return,
+                e.normalized_return,
+                e.normalized_return_sd,
+                e.normalized_return_min,
+                e.no_fall_fraction,
+            ];
             last_test = e.normalized_return;
         }
         let session_s = started.elapsed().as_secs_f64();
@@ -201,10 +204,19 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
             wall,
             sps,
             f64::from(s.train_return),
-            test.0,
-            test.1,
+            test[0],
+            test[1],
+            test[2],
+            test[3],
+            test[4],
+            s.segments as f64,
             f64::from(s.episode_length),
+            f64::from(s.survival_s),
             f64::from(s.fall_fraction),
+            f64::from(s.diverged_fraction),
+            f64::from(s.clip_end_fraction),
+            f64::from(s.time_limit_fraction),
+            f64::from(s.truncated_fraction),
             f64::from(s.mean_reward),
             f64::from(terms[0]),
             f64::from(terms[1]),
@@ -221,7 +233,7 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
             s.inference_s,
             s.learn_s,
         ];
-        debug_assert_eq!(row.len(), COLUMNS.len());
+        assert_eq!(row.len(), COLUMNS.len(), "a metrics row per column");
         metrics.write(&row)?;
         bar.set_position(trainer.samples);
         bar.set_message(format!(
@@ -235,11 +247,24 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
     }
     checkpoint::save(&trainer, &ckpt)?;
     write_plot(out)?;
-    bar.finish_with_message(if stop.load(Ordering::SeqCst) {
-        "interrupted: checkpoint saved"
-    } else {
-        "done"
-    });
+    let finished = trainer.samples >= config.samples;
+    if finished && config.final_episodes > 0 && !out.join(EVALUATION).exists() {
+        bar.set_message(format!("final evaluation: {} episodes", config.final_episodes));
+        let e = evaluate_trainer(&trainer, &skeleton, &clip, config.final_episodes)?;
+        write_atomically(&out.join(EVALUATION), serde_json::to_string_pretty(&e)?.as_bytes())?;
+    }
+    bar.finish_with_message(if finished { "done" } else { "interrupted: checkpoint saved" });
+    Ok(())
+}
+
+/// File name of a finished run's final evaluation.
+pub const EVALUATION: &str = "evaluation.json";
+
+/// Writes `bytes` to `path` through a temporary file renamed into place.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
     Ok(())
 }
 

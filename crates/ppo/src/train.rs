@@ -13,7 +13,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{OptimizerConfig, PpoConfig};
-use crate::envs::{EpisodeStats, VecEnvironment};
+use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
 use crate::gae::{Ending, compute_gae};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic, log_prob};
@@ -36,12 +36,26 @@ pub struct IterationStats {
     pub iteration: u64,
     /// Samples so far.
     pub samples: u64,
-    /// Mean return of the training episodes that ended this iteration.
+    /// Training segments this iteration: episodes that ended in it plus those still running when
+    /// its rollout ended (each environment's rollout is one or more segments).
+    pub segments: usize,
+    /// Mean return of those segments.
     pub train_return: f32,
-    /// Mean length (steps) of those episodes.
+    /// Mean length (steps) of those segments.
     pub episode_length: f32,
-    /// Fraction of those episodes that fell.
+    /// Mean simulated time of those segments (s): how long the character stayed up, censored at
+    /// the rollout's end.
+    pub survival_s: f32,
+    /// Fraction of segments that ended in a fall.
     pub fall_fraction: f32,
+    /// Fraction that ended with the simulation blowing up.
+    pub diverged_fraction: f32,
+    /// Fraction that ended with a one-shot clip.
+    pub clip_end_fraction: f32,
+    /// Fraction that reached the episode time limit.
+    pub time_limit_fraction: f32,
+    /// Fraction still running when the rollout ended.
+    pub truncated_fraction: f32,
     /// Mean per-step reward.
     pub mean_reward: f32,
     /// Mean policy loss over minibatches.
@@ -341,15 +355,24 @@ impl<E: VecEnvironment> Trainer<E> {
 
         self.samples += total as u64;
         self.iteration += 1;
-        let episodes = self.envs.drain_episodes();
+        let mut episodes = self.envs.drain_episodes();
+        episodes.extend(self.envs.close_segments());
         let ne = episodes.len().max(1) as f32;
+        let fraction = |end: SegmentEnd| episodes.iter().filter(|e| e.end == end).count() as f32 / ne;
+        let mean_length = episodes.iter().map(|e| e.length as f32).sum::<f32>() / ne;
         let b = batches.max(1) as f32;
         let stats = IterationStats {
             iteration: self.iteration,
             samples: self.samples,
+            segments: episodes.len(),
             train_return: episodes.iter().map(|e| e.return_).sum::<f32>() / ne,
-            episode_length: episodes.iter().map(|e| e.length as f32).sum::<f32>() / ne,
-            fall_fraction: episodes.iter().filter(|e| e.fell).count() as f32 / ne,
+            episode_length: mean_length,
+            survival_s: mean_length * self.envs.control_period_s() as f32,
+            fall_fraction: fraction(SegmentEnd::Fell),
+            diverged_fraction: fraction(SegmentEnd::Diverged),
+            clip_end_fraction: fraction(SegmentEnd::ClipEnded),
+            time_limit_fraction: fraction(SegmentEnd::TimeLimit),
+            truncated_fraction: fraction(SegmentEnd::Truncated),
             mean_reward: rewards.iter().sum::<f32>() / total as f32,
             policy_loss: pl_sum / b,
             value_loss: vl_sum / b,

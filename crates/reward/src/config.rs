@@ -154,6 +154,15 @@ pub const DEFAULT_MOTION_SCALE: f32 = 10.0;
 /// Default weight `w_m`.
 pub const DEFAULT_MOTION_WEIGHT: f32 = 0.2;
 
+impl MotionEncodingConfig {
+    /// This configuration with the term switched on or off.
+    #[must_use]
+    pub fn with_enabled(mut self, enabled: bool) -> Self {
+        self.enabled = enabled;
+        self
+    }
+}
+
 impl Default for MotionEncodingConfig {
     fn default() -> Self {
         MotionEncodingConfig {

@@ -1,0 +1,302 @@
+//! `report.md`: the tables of a [`ReportSummary`], the definitions behind them, and the pictures.
+//!
+//! Number formats, used everywhere: samples in M with 2 decimals, wall time in minutes with 1,
+//! returns and AUC with 3, ratios with 2, p-values with 3 (or "< 0.001"); "—" where a statistic is
+//! undefined, never `NaN`.
+
+use std::fmt::Write;
+
+use super::run::{FINAL_TESTS, FinalSource, RunSummary, SUSTAIN_TESTS};
+use super::stats::{BOOTSTRAP_RESAMPLES, EXACT_SPLITS_MAX, Interval};
+use super::summary::{ArmSummary, ClipSummary, Metric, MetricSummary, ReportSummary};
+
+const DASH: &str = "—";
+
+/// A value of `metric` in the report's unit.
+fn value(metric: Metric, v: f64) -> String {
+    match metric {
+        Metric::SamplesTo { .. } => format!("{:.2}", v / 1e6),
+        Metric::WallTo { .. } => format!("{:.1}", v / 60.0),
+        Metric::Auc | Metric::FinalReturn => format!("{v:.3}"),
+    }
+}
+
+fn interval(ci: Option<Interval>, f: impl Fn(f64) -> String) -> String {
+    ci.map_or_else(|| format!("[{DASH}]"), |ci| format!("[{}, {}]", f(ci.lo), f(ci.hi)))
+}
+
+/// "mean [lo, hi]" with "(k of n reached)" when some values are censored.
+fn stat(m: &MetricSummary) -> String {
+    let Some(mean) = m.mean else {
+        return DASH.to_owned();
+    };
+    let mut s = format!("{} {}", value(m.metric, mean), interval(m.ci, |v| value(m.metric, v)));
+    if m.reached() < m.values.len() {
+        let _ = write!(s, " ({} of {} reached)", m.reached(), m.values.len());
+    }
+    if !m.excluded.is_empty() {
+        let _ = write!(s, " ({} of {} runs)", m.values.len(), m.values.len() + m.excluded.len());
+    }
+    s
+}
+
+fn p_value(p: Option<f64>) -> String {
+    match p {
+        None => DASH.to_owned(),
+        Some(p) if p < 0.001 => "< 0.001".to_owned(),
+        Some(p) => format!("{p:.3}"),
+    }
+}
+
+fn list<T: ToString>(items: &[T]) -> String {
+    if items.is_empty() {
+        DASH.to_owned()
+    } else {
+        items.iter().map(T::to_string).collect::<Vec<_>>().join(", ")
+    }
+}
+
+/// `n` with thousands separators: 10,000.
+fn thousands(n: u64) -> String {
+    let digits = n.to_string();
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+fn row(cells: &[String]) -> String {
+    format!("| {} |\n", cells.join(" | "))
+}
+
+fn header(cells: &[&str]) -> String {
+    let rule: Vec<String> = cells.iter().map(|_| "---".to_owned()).collect();
+    row(&cells.iter().map(|c| (*c).to_owned()).collect::<Vec<_>>()) + &row(&rule)
+}
+
+/// The crossing metrics as table columns: per level, first then sustained.
+fn crossing_columns(wall: bool) -> Vec<(String, Metric)> {
+    Metric::crossings(wall)
+        .into_iter()
+        .filter_map(|m| {
+            let (level, sustained) = m.crossing()?;
+            Some((
+                format!("{level:.1} {}", if sustained { "sustained" } else { "first" }),
+                m,
+            ))
+        })
+        .collect()
+}
+
+/// Renders the whole report.
+#[must_use]
+pub fn render(summary: &ReportSummary) -> String {
+    let spec = &summary.spec;
+    let mut s = format!("# Experiment report: {}\n\n", spec.name);
+    s += "## What was run\n\n";
+    let _ = writeln!(s, "- Clips: {}", list(&spec.clips));
+    let arms: Vec<String> = spec
+        .arms
+        .iter()
+        .map(|a| {
+            if *a == spec.baseline {
+                format!("{a} (baseline)")
+            } else {
+                a.clone()
+            }
+        })
+        .collect();
+    let _ = writeln!(s, "- Arms: {}", list(&arms));
+    let _ = writeln!(s, "- Seeds planned: {}", list(&spec.seeds));
+    let _ = writeln!(s, "- Budget: {:.2} M samples per run\n", spec.samples as f64 / 1e6);
+    s += &header(&["clip", "arm", "seeds with data", "reached budget", "not run yet"]);
+    for clip in &summary.clips {
+        for arm in &clip.arms {
+            s += &row(&[
+                clip.clip.clone(),
+                arm.arm.clone(),
+                format!("{} of {}", arm.runs.len(), spec.seeds.len()),
+                format!("{} of {}", arm.reached_budget(), arm.runs.len()),
+                list(&arm.not_run),
+            ]);
+        }
+    }
+    s += "\n## Definitions\n\n";
+    let _ = writeln!(
+        s,
+        "Tests run periodically during training. For each level of normalised test return, *first* is the \
+         first test at or above it and *sustained* the first of {SUSTAIN_TESTS} consecutive tests all at or \
+         above it; a run that never gets there is censored, its value taken as the budget (samples) or its \
+         last wall time, so a mean with censored runs understates the time, and the table says how many of n \
+         reached. *AUC* is the area under the test-return curve from 0 to the budget divided by the budget (0 \
+         before the first test, linear between tests, held after the last): a mean return in [0, 1]; runs \
+         short of their budget are left out of it. *Final* is `evaluation.json`'s normalised return, else the \
+         mean of the last {FINAL_TESTS} tests.\n\n\
+         Intervals are 95 % percentile bootstraps of the mean over seeds ({} resamples, \
+         fixed seed); a ratio is an arm's mean over the baseline's, its interval from resampling both arms \
+         independently. p is the two-sided Mann–Whitney U test of the per-seed values: exact (all splits of \
+         the pooled values, ties by midranks) up to {} splits, else the normal approximation \
+         with tie and continuity corrections. With fewer than 2 seeds an interval or p is shown as {DASH}.",
+        thousands(BOOTSTRAP_RESAMPLES as u64),
+        thousands(EXACT_SPLITS_MAX),
+    );
+    for clip in &summary.clips {
+        clip_section(&mut s, clip, &spec.baseline);
+    }
+    s
+}
+
+fn clip_section(s: &mut String, clip: &ClipSummary, baseline: &str) {
+    let _ = writeln!(s, "\n## Clip `{}`\n", clip.clip);
+    for (wall, title) in [
+        (false, "Samples to reach a normalised test return (M samples)"),
+        (true, "Wall time to reach a normalised test return (minutes)"),
+    ] {
+        let _ = writeln!(s, "### {title}\n");
+        let columns = crossing_columns(wall);
+        let mut names = vec!["arm", "n"];
+        names.extend(columns.iter().map(|(n, _)| n.as_str()));
+        *s += &header(&names);
+        for arm in &clip.arms {
+            let mut cells = vec![arm.arm.clone(), arm.runs.len().to_string()];
+            cells.extend(
+                columns
+                    .iter()
+                    .map(|&(_, m)| arm.metric(m).map_or(DASH.to_owned(), stat)),
+            );
+            *s += &row(&cells);
+        }
+        *s += "\n";
+    }
+    *s += "### Area under the curve and final return\n\n";
+    *s += &header(&["arm", "n", "AUC", "final return", "final from"]);
+    for arm in &clip.arms {
+        let cell = |m: Metric| arm.metric(m).map_or(DASH.to_owned(), stat);
+        *s += &row(&[
+            arm.arm.clone(),
+            arm.runs.len().to_string(),
+            cell(Metric::Auc),
+            cell(Metric::FinalReturn),
+            final_sources(arm),
+        ]);
+    }
+    if !clip.comparisons.is_empty() {
+        let _ = writeln!(s, "\n### Compared with the baseline (`{baseline}`)\n");
+        *s += &header(&["arm", "metric", "ratio to baseline [95 % CI]", "p (Mann–Whitney)"]);
+        for c in &clip.comparisons {
+            let ratio = c.ratio.map_or(DASH.to_owned(), |r| format!("{r:.2}"));
+            *s += &row(&[
+                c.arm.clone(),
+                c.metric.name(),
+                format!("{ratio} {}", interval(c.ci, |v| format!("{v:.2}"))),
+                p_value(c.p_value),
+            ]);
+        }
+    }
+    per_seed(s, clip);
+    *s += "\n### Learning curves\n\n";
+    for picture in clip
+        .pictures
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+    {
+        let name = picture
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let svg = name.replace(".png", ".svg");
+        let what = if name.contains("-wall") { "wall time" } else { "samples" };
+        let _ = writeln!(
+            s,
+            "![{}: normalised test return against {what}]({name})\n\n(also as [{svg}]({svg}))\n",
+            clip.clip
+        );
+    }
+}
+
+fn final_sources(arm: &ArmSummary) -> String {
+    let (mut eval, mut tests) = (0, 0);
+    for r in &arm.runs {
+        match r.run.final_return.map(|f| f.source) {
+            Some(FinalSource::Evaluation { .. }) => eval += 1,
+            Some(FinalSource::LastTests(_)) => tests += 1,
+            None => {}
+        }
+    }
+    let mut parts = Vec::new();
+    if eval > 0 {
+        parts.push(format!("evaluation.json ({eval})"));
+    }
+    if tests > 0 {
+        parts.push(format!("last {FINAL_TESTS} tests ({tests})"));
+    }
+    list(&parts)
+}
+
+/// A crossing of one run: the value, starred when censored.
+fn crossing_cell(run: &RunSummary, metric: Metric) -> String {
+    match metric.value(run) {
+        Some((v, censored)) => value(metric, v) + if censored { "*" } else { "" },
+        None => DASH.to_owned(),
+    }
+}
+
+fn per_seed(s: &mut String, clip: &ClipSummary) {
+    *s += "\n### Per seed\n\n\
+           Samples in M, wall time in minutes; * marks a level not reached (the value is the censoring \
+           bound), \"partial\" an AUC over less than the budget (left out of the statistics).\n\n";
+    let samples = crossing_columns(false);
+    let mut names = vec!["arm", "seed", "trained (M)", "tests"];
+    names.extend(samples.iter().map(|(n, _)| n.as_str()));
+    names.extend(["AUC", "final", "final from"]);
+    *s += &header(&names);
+    for arm in &clip.arms {
+        for r in &arm.runs {
+            let run = &r.run;
+            let mut cells = vec![
+                arm.arm.clone(),
+                r.seed.to_string(),
+                format!("{:.2}", run.last_samples / 1e6),
+                run.tests.len().to_string(),
+            ];
+            cells.extend(samples.iter().map(|&(_, m)| crossing_cell(run, m)));
+            cells.push(format!(
+                "{:.3}{}",
+                run.auc,
+                if run.auc_partial { " (partial)" } else { "" }
+            ));
+            match run.final_return {
+                Some(f) => {
+                    cells.push(format!("{:.3}", f.value));
+                    cells.push(match f.source {
+                        FinalSource::Evaluation { episodes: Some(e) } => format!("evaluation.json ({e} episodes)"),
+                        FinalSource::Evaluation { episodes: None } => "evaluation.json".to_owned(),
+                        FinalSource::LastTests(k) => format!("last {k} tests"),
+                    });
+                }
+                None => cells.extend([DASH.to_owned(), DASH.to_owned()]),
+            }
+            *s += &row(&cells);
+        }
+    }
+    *s += "\n";
+    let wall = crossing_columns(true);
+    let mut names = vec!["arm", "seed", "wall (min)"];
+    names.extend(wall.iter().map(|(n, _)| n.as_str()));
+    *s += &header(&names);
+    for arm in &clip.arms {
+        for r in &arm.runs {
+            let mut cells = vec![
+                arm.arm.clone(),
+                r.seed.to_string(),
+                format!("{:.1}", r.run.last_wall_s / 60.0),
+            ];
+            cells.extend(wall.iter().map(|&(_, m)| crossing_cell(&r.run, m)));
+            *s += &row(&cells);
+        }
+    }
+}

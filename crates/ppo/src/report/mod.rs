@@ -1,0 +1,41 @@
+//! The statistics and the report of a multi-seed experiment (clips × arms × seeds).
+//!
+//! # Brief overview
+//! - [`ExperimentSpec`]: `DIR/experiment.json`, the plan the runner wrote; runs live in
+//!   `DIR/<clip>/<arm>/seed-<n>/` with `metrics.csv` and, once evaluated, `evaluation.json`.
+//! - [`run_summary`] → [`RunSummary`]: one run's tests, the samples and wall time at which it first
+//!   (and sustainedly, [`SUSTAIN_TESTS`] tests in a row) reached each of [`LEVELS`], censored at the
+//!   budget when it did not, its AUC and its final return.
+//! - [`stats`]: mean, percentile-bootstrap intervals of a mean and of a ratio of means, and the
+//!   Mann–Whitney U test, as plain functions over `&[f64]`.
+//! - [`write_report`] → [`ReportSummary`]: per clip and arm a [`MetricSummary`] of every [`Metric`]
+//!   over seeds, per non-baseline arm a [`Comparison`] with the baseline, written to `DIR/report.md`
+//!   with learning-curve pictures as SVG and PNG (rasterised here, text in an embedded 5 × 7 font).
+//!
+//! Not for: running the experiment (the runner writes the directory) or single-run plots
+//! ([`metrics::svg_plot`](crate::metrics::svg_plot)).
+
+pub mod stats;
+
+pub use error::ReportError;
+pub use experiment::write_report;
+pub use run::{
+    Crossing, FINAL_TESTS, FinalReturn, FinalSource, LEVELS, LevelCrossings, RunSummary, SUSTAIN_TESTS, Test, auc,
+    first_at_or_above, run_summary,
+};
+pub use spec::ExperimentSpec;
+pub use summary::{ArmSummary, ClipSummary, Comparison, Metric, MetricSummary, ReportSummary, SeedRun};
+
+mod curves;
+mod error;
+mod experiment;
+#[cfg(test)]
+mod fixture;
+mod font;
+mod markdown;
+mod plot;
+mod raster;
+mod run;
+mod spec;
+mod summary;
+mod svg;

@@ -1,0 +1,121 @@
+//! `experiment.json`: what the runner planned (clips × arms × seeds at one sample budget).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::ReportError;
+
+/// The plan of a multi-seed experiment, as the runner writes it to `DIR/experiment.json`.
+///
+/// Unknown fields are ignored on purpose (not `deny_unknown_fields`): the runner may record more
+/// than the report needs.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExperimentSpec {
+    /// Experiment name, the report's title.
+    pub name: String,
+    /// Clip names; runs live in `DIR/<clip>/<arm>/seed-<n>/`.
+    pub clips: Vec<String>,
+    /// Arm names (configurations compared).
+    pub arms: Vec<String>,
+    /// The arm the others are compared with; one of `arms`.
+    pub baseline: String,
+    /// Planned seeds.
+    pub seeds: Vec<u64>,
+    /// Sample budget of every run (environment control steps).
+    pub samples: u64,
+}
+
+impl ExperimentSpec {
+    /// Reads and checks `dir/experiment.json`.
+    pub fn read(dir: &Path) -> Result<Self, ReportError> {
+        let path = dir.join("experiment.json");
+        let text = std::fs::read_to_string(&path).map_err(|source| ReportError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let spec: ExperimentSpec = serde_json::from_str(&text).map_err(|source| ReportError::Json {
+            path: path.clone(),
+            source,
+        })?;
+        spec.check(&path)?;
+        Ok(spec)
+    }
+
+    fn check(&self, path: &Path) -> Result<(), ReportError> {
+        let fail = |reason: String| {
+            Err(ReportError::Spec {
+                path: path.to_path_buf(),
+                reason,
+            })
+        };
+        if self.samples == 0 {
+            return fail("\"samples\" is 0: the budget must be positive".into());
+        }
+        if !self.arms.contains(&self.baseline) {
+            return fail(format!(
+                "baseline {:?} is not one of the arms {:?}",
+                self.baseline, self.arms
+            ));
+        }
+        for name in self.clips.iter().chain(&self.arms) {
+            if name.is_empty() || name.contains(['/', '\\']) || name == "." || name == ".." {
+                return fail(format!("{name:?} cannot be a directory name"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The directory of one run: `dir/<clip>/<arm>/seed-<seed>`.
+    #[must_use]
+    pub fn run_dir(dir: &Path, clip: &str, arm: &str, seed: u64) -> PathBuf {
+        dir.join(clip).join(arm).join(format!("seed-{seed}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture::temp_dir;
+    use super::*;
+
+    #[test]
+    fn unknown_fields_are_ignored() {
+        let dir = temp_dir("unknown");
+        std::fs::write(
+            dir.join("experiment.json"),
+            r#"{"name":"walk-motion","clips":["walk"],"arms":["baseline","motion"],"baseline":"baseline",
+               "seeds":[1,2,3],"samples":5000000,"created":"2025-01-01","overrides":{"motion":{}}}"#,
+        )
+        .unwrap();
+        let spec = ExperimentSpec::read(&dir).unwrap();
+        assert_eq!(spec.seeds, vec![1, 2, 3]);
+        assert_eq!(spec.samples, 5_000_000);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_baseline_outside_the_arms_is_refused_naming_the_file() {
+        let dir = temp_dir("baseline");
+        std::fs::write(
+            dir.join("experiment.json"),
+            r#"{"name":"x","clips":["walk"],"arms":["a","b"],"baseline":"c","seeds":[1],"samples":10}"#,
+        )
+        .unwrap();
+        let err = ExperimentSpec::read(&dir).unwrap_err().to_string();
+        assert!(err.contains("experiment.json") && err.contains("\"c\""), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_missing_field_is_refused_naming_the_file() {
+        let dir = temp_dir("missing");
+        std::fs::write(
+            dir.join("experiment.json"),
+            r#"{"name":"x","clips":[],"arms":["a"],"baseline":"a"}"#,
+        )
+        .unwrap();
+        let err = ExperimentSpec::read(&dir).unwrap_err().to_string();
+        assert!(err.contains("experiment.json") && err.contains("seeds"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
