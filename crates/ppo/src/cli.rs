@@ -15,7 +15,7 @@ use crate::config::PpoConfig;
     args_conflicts_with_subcommands = true
 )]
 pub struct Cli {
-    /// Plot instead of training.
+    /// A subcommand instead of training one run.
     #[command(subcommand)]
     pub command: Option<Command>,
     /// Clip to imitate: a shipped name (walk, spinkick, backflip, …) or a clip file.
@@ -106,6 +106,20 @@ pub enum PresetArg {
 /// Subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
+    /// Train every (clip, arm, seed) of an experiment file, resuming what is there (see
+    /// `crates/ppo/src/experiment.rs` for the file), then write its report.
+    Experiment {
+        /// The experiment file (TOML).
+        file: PathBuf,
+        /// Experiment directory (default: the file's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Write `report.md` and learning-curve pictures for an experiment directory.
+    Report {
+        /// The experiment directory (holding `experiment.json`).
+        dir: PathBuf,
+    },
     /// Overlay a column of several runs' metrics.csv on one SVG.
     Plot {
         /// Run directories.

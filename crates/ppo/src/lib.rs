@@ -32,6 +32,7 @@ pub mod cli;
 pub mod config;
 pub mod envs;
 pub mod evaluate;
+pub mod experiment;
 pub mod gae;
 pub mod metrics;
 pub mod normalizer;

@@ -18,10 +18,31 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    if let Some(Command::Plot { runs, out, column }) = &cli.command {
-        plot_runs(runs, column, out)?;
-        println!("wrote {}", out.display());
-        return Ok(());
+    match &cli.command {
+        Some(Command::Plot { runs, out, column }) => {
+            plot_runs(runs, column, out)?;
+            println!("wrote {}", out.display());
+            return Ok(());
+        }
+        Some(Command::Report { dir }) => {
+            let summary = ppo::report::write_report(dir)?;
+            println!("wrote {}", summary.report.display());
+            return Ok(());
+        }
+        Some(Command::Experiment { file, out }) => {
+            let experiment = ppo::experiment::Experiment::load(file, out.as_deref())?;
+            let stop = stop_on_ctrl_c()?;
+            let states = experiment.run(&stop)?;
+            let finished = states
+                .iter()
+                .filter(|(_, s)| *s == ppo::experiment::RunState::Finished)
+                .count();
+            eprintln!("{finished} of {} runs finished", states.len());
+            let summary = ppo::report::write_report(&experiment.dir)?;
+            println!("wrote {}", summary.report.display());
+            return Ok(());
+        }
+        None => {}
     }
     if let Some(path) = &cli.eval {
         let e = evaluate_run(path, cli.episodes)?;
@@ -41,6 +62,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             .num_threads(config.threads)
             .build_global()?;
     }
+    let stop = stop_on_ctrl_c()?;
+    eprintln!("run directory: {}", out.display());
+    train_run(config, &out, resume, &stop)
+}
+
+/// A flag raised by the first Ctrl-C (runs finish their iteration and checkpoint); a second quits.
+fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     ctrlc::set_handler(move || {
@@ -49,6 +77,5 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         }
         eprintln!("\ninterrupted: finishing this iteration and saving a checkpoint (Ctrl-C again to quit at once)");
     })?;
-    eprintln!("run directory: {}", out.display());
-    train_run(config, &out, resume, &stop)
+    Ok(stop)
 }

@@ -83,6 +83,37 @@ impl MetricsWriter {
         Ok(MetricsWriter { file })
     }
 
+    /// As [`MetricsWriter::open`] for a run resumed from a checkpoint taken after `iteration`: rows
+    /// of later iterations (written before the process was killed, and about to be trained again)
+    /// are dropped first, so every iteration appears once.
+    pub fn open_resumed(dir: &Path, iteration: u64) -> std::io::Result<Self> {
+        let path = dir.join("metrics.csv");
+        if path.exists() {
+            let text = std::fs::read_to_string(&path)?;
+            let mut kept = String::with_capacity(text.len());
+            let mut dropped = false;
+            for (i, line) in text.split_inclusive('\n').enumerate() {
+                let later = i > 0
+                    && line
+                        .split(',')
+                        .next()
+                        .and_then(|c| c.trim().parse::<u64>().ok())
+                        .is_none_or(|it| it > iteration);
+                if later {
+                    dropped = true;
+                } else {
+                    kept.push_str(line);
+                }
+            }
+            if dropped {
+                let tmp = path.with_extension("csv.tmp");
+                std::fs::write(&tmp, kept)?;
+                std::fs::rename(&tmp, &path)?;
+            }
+        }
+        Self::open(dir)
+    }
+
     /// Writes one row (values in [`COLUMNS`] order; `NaN` is written empty) and flushes.
     pub fn write(&mut self, values: &[f64]) -> std::io::Result<()> {
         debug_assert_eq!(values.len(), COLUMNS.len());

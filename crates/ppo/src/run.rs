@@ -141,6 +141,21 @@ pub fn resume_config(out: &Path, samples: Option<u64>) -> anyhow::Result<PpoConf
 /// [`resume_config`]) until the sample budget or until `stop` is raised; checkpoints at the end
 /// either way.
 pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool) -> anyhow::Result<()> {
+    let bar = ProgressBar::new(config.samples);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:30} {human_pos}/{human_len} samples  {per_sec}  ETA {eta}  {msg}",
+    )?);
+    train_run_with_progress(config, out, resume, stop, &bar)
+}
+
+/// [`train_run`] reporting on a given progress bar (its length is set to the budget).
+pub fn train_run_with_progress(
+    config: PpoConfig,
+    out: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let ckpt = out.join(CHECKPOINT);
     if !resume && ckpt.exists() {
@@ -155,11 +170,12 @@ pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool)
         checkpoint::restore(&mut trainer, &ckpt)?;
     }
     std::fs::write(out.join("config.json"), serde_json::to_string_pretty(&config)?)?;
-    let mut metrics = MetricsWriter::open(out)?;
-    let bar = ProgressBar::new(config.samples);
-    bar.set_style(ProgressStyle::with_template(
-        "{bar:30} {human_pos}/{human_len} samples  {per_sec}  ETA {eta}  {msg}",
-    )?);
+    let mut metrics = if resume {
+        MetricsWriter::open_resumed(out, trainer.iteration)?
+    } else {
+        MetricsWriter::open(out)?
+    };
+    bar.set_length(config.samples);
     bar.set_position(trainer.samples);
     let started = std::time::Instant::now();
     let start_samples = trainer.samples;
