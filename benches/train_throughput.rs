@@ -18,7 +18,7 @@ fn main() -> anyhow::Result<()> {
     for (label, motion) in [("walk", false), ("walk + motion term", true)] {
         let config = PpoConfig {
             clip: "walk".into(),
-            motion,
+            motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
             ..PpoConfig::default()
         };

@@ -254,7 +254,11 @@ fn a_character_moving_exactly_as_the_reference_scores_a_perfect_motion_term_acro
                 }
             }
             let active = per_step.iter().filter(|m| m.is_some()).count();
-            assert!(active + window_steps > per_step.len(), "{name}: active on {active} of {} steps", per_step.len());
+            assert!(
+                active + window_steps > per_step.len(),
+                "{name}: active on {active} of {} steps",
+                per_step.len()
+            );
         }
     }
 }
@@ -268,9 +272,14 @@ fn without_carrying_the_reference_history_across_wraps_the_same_motion_is_penali
         let per_step = motion_term_along_the_reference(name, 0.1, 3.5, true, false);
         let worst = per_step.iter().flatten().map(|m| m.1).fold(0.0_f32, f32::max);
         let bad = per_step.iter().flatten().filter(|m| m.1 > 2e-3).count();
-        eprintln!("{name} without the carried history: worst L_M {worst:.3} m, {bad} of {} steps off", per_step.len());
+        eprintln!(
+            "{name} without the carried history: worst L_M {worst:.3} m, {bad} of {} steps off",
+            per_step.len()
+        );
         assert!(worst > 0.1, "{name}: expected the wrap to corrupt L_M, worst {worst} m");
-        assert!(bad >= 2 * 9, "{name}: expected at least two windows of corrupted steps, got {bad}");
+        assert!(
+            bad >= 2 * 9,
+            "{name}: expected at least two windows of corrupted steps, got {bad}"
+        );
     }
 }
-

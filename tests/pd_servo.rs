@@ -228,11 +228,17 @@ fn a_knee_target_beyond_minus_pi_flexes_the_knee_and_its_wrapped_rotation_would_
     space.encode(&rest.joint_rot_local, &mut action);
     let d = &space.dims[dim];
     action[dim] = (-4.0 + d.offset) * d.scale;
-    assert!(action[dim] > d.low && action[dim] < d.high, "−4 rad lies inside the action bounds");
+    assert!(
+        action[dim] > d.low && action[dim] < d.high,
+        "−4 rad lies inside the action bounds"
+    );
     let mut targets = vec![Quat::IDENTITY; s.num_joints()];
     space.decode(&action, &mut targets).unwrap();
     let decoded = kinematics::math::revolute_angle_rad(targets[knee]);
-    assert!((decoded + std::f32::consts::PI).abs() < 0.01, "decoded knee target {decoded} rad, expected −π");
+    assert!(
+        (decoded + std::f32::consts::PI).abs() < 0.01,
+        "decoded knee target {decoded} rad, expected −π"
+    );
 
     // Through the action path: the straight knee flexes towards the −π limit.
     env.reset_at(0.0, &mut obs);
@@ -252,6 +258,12 @@ fn a_knee_target_beyond_minus_pi_flexes_the_knee_and_its_wrapped_rotation_would_
     }
     let straight = knee_angle_rad(&env, knee);
     eprintln!("knee after 1 s: clamped target {flexed:.3} rad, wrapped target {straight:.3} rad");
-    assert!(flexed < -2.0, "a −4 rad knee target must flex the knee, got {flexed} rad");
-    assert!(straight > -0.3, "the wrapped rotation must not flex it (negative control), got {straight} rad");
+    assert!(
+        flexed < -2.0,
+        "a −4 rad knee target must flex the knee, got {flexed} rad"
+    );
+    assert!(
+        straight > -0.3,
+        "the wrapped rotation must not flex it (negative control), got {straight} rad"
+    );
 }

@@ -508,14 +508,38 @@ fn training_statistics_count_every_segment_and_every_kind_of_ending() {
         let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
         assert_eq!(s.segments, 23);
         assert!(close(s.fall_fraction, 6.0 / n), "fall_fraction {}", s.fall_fraction);
-        assert!(close(s.diverged_fraction, 9.0 / n), "diverged_fraction {}", s.diverged_fraction);
-        assert!(close(s.clip_end_fraction, 2.0 / n), "clip_end_fraction {}", s.clip_end_fraction);
-        assert!(close(s.time_limit_fraction, 1.0 / n), "time_limit_fraction {}", s.time_limit_fraction);
-        assert!(close(s.truncated_fraction, 5.0 / n), "truncated_fraction {}", s.truncated_fraction);
-        assert!(close(s.episode_length, 320.0 / n), "episode_length {}", s.episode_length);
+        assert!(
+            close(s.diverged_fraction, 9.0 / n),
+            "diverged_fraction {}",
+            s.diverged_fraction
+        );
+        assert!(
+            close(s.clip_end_fraction, 2.0 / n),
+            "clip_end_fraction {}",
+            s.clip_end_fraction
+        );
+        assert!(
+            close(s.time_limit_fraction, 1.0 / n),
+            "time_limit_fraction {}",
+            s.time_limit_fraction
+        );
+        assert!(
+            close(s.truncated_fraction, 5.0 / n),
+            "truncated_fraction {}",
+            s.truncated_fraction
+        );
+        assert!(
+            close(s.episode_length, 320.0 / n),
+            "episode_length {}",
+            s.episode_length
+        );
         assert!(close(s.survival_s, 32.0 / n), "survival_s {}", s.survival_s);
         // Every step's reward lands in exactly one segment: 64 × (0.5 + 1 + 0.25 + 0.1 + 0).
-        assert!(close(s.train_return, 64.0 * 1.85 / n), "train_return {}", s.train_return);
+        assert!(
+            close(s.train_return, 64.0 * 1.85 / n),
+            "train_return {}",
+            s.train_return
+        );
         assert!(close(s.mean_reward, 1.85 / 5.0), "mean_reward {}", s.mean_reward);
         // The episodes that ended alone (what the statistics once reported) say something else:
         // falls would be 6 of 18, and the never-ending environment would not exist.
@@ -546,22 +570,37 @@ fn every_motion_term_knob_is_set_from_a_config_table_or_flags_and_reaches_the_re
         m.keypoints,
         reward::Keypoints::Named(vec!["right_wrist".into(), "left_ankle".into()])
     );
-    assert_eq!(ppo::run::env_config(&c).reward.motion, *m, "the environment's reward gets the table");
+    assert_eq!(
+        ppo::run::env_config(&c).reward.motion,
+        *m,
+        "the environment's reward gets the table"
+    );
     // The resolved config (what config.json and checkpoints hold) reads back the same.
     let json = serde_json::to_string(&c).unwrap();
     assert_eq!(serde_json::from_str::<PpoConfig>(&json).unwrap(), c);
     // `motion = true` (and the older runs' `"motion": false`) still read.
     let c = resolve("bool.toml", "motion = true\n", &[]).unwrap();
     assert!(c.motion.enabled && c.motion.weight == reward::config::DEFAULT_MOTION_WEIGHT);
-    assert!(!serde_json::from_str::<PpoConfig>("{\"motion\": false}").unwrap().motion.enabled);
+    assert!(
+        !serde_json::from_str::<PpoConfig>("{\"motion\": false}")
+            .unwrap()
+            .motion
+            .enabled
+    );
     // Flags override the file and switch the term on.
     let c = resolve("empty.toml", "", &["--motion-weight", "0.3", "--motion-window", "0.2"]).unwrap();
     assert!(c.motion.enabled);
     assert_eq!((c.motion.weight, c.motion.window_s), (0.3, 0.2));
     // Unknown keys and bad values are errors that name them.
-    let err = format!("{:#}", resolve("typo.toml", "[motion]\nwieght = 0.1\n", &[]).unwrap_err());
+    let err = format!(
+        "{:#}",
+        resolve("typo.toml", "[motion]\nwieght = 0.1\n", &[]).unwrap_err()
+    );
     assert!(err.contains("typo.toml") && err.contains("wieght"), "{err}");
-    let err = format!("{:#}", resolve("neg.toml", "[motion]\nwindow_s = -1.0\n", &[]).unwrap_err());
+    let err = format!(
+        "{:#}",
+        resolve("neg.toml", "[motion]\nwindow_s = -1.0\n", &[]).unwrap_err()
+    );
     assert!(err.contains("motion.window_s"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

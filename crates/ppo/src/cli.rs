@@ -197,7 +197,11 @@ impl Cli {
             let clip = std::path::Path::new(&c.clip)
                 .file_stem()
                 .map_or_else(|| c.clip.clone(), |s| s.to_string_lossy().into_owned());
-            PathBuf::from("runs").join(format!("{clip}-s{}{}", c.seed, if c.motion.enabled { "-motion" } else { "" }))
+            PathBuf::from("runs").join(format!(
+                "{clip}-s{}{}",
+                c.seed,
+                if c.motion.enabled { "-motion" } else { "" }
+            ))
         })
     }
 }

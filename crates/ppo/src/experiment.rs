@@ -216,9 +216,10 @@ impl Experiment {
         let mut clip_names = Vec::new();
         for clip in &file.clips {
             resolve_clip(clip)?;
-            let name = Path::new(clip)
-                .file_stem()
-                .map_or_else(|| clip.clone(), |s| s.to_string_lossy().trim_start_matches("humanoid3d_").to_owned());
+            let name = Path::new(clip).file_stem().map_or_else(
+                || clip.clone(),
+                |s| s.to_string_lossy().trim_start_matches("humanoid3d_").to_owned(),
+            );
             safe_name("clip folder", &name)?;
             if clip_names.contains(&name) {
                 bail!("clips: two clips share the folder name {name:?}");
@@ -250,7 +251,9 @@ impl Experiment {
                     let config: PpoConfig = toml::Value::Table(table)
                         .try_into()
                         .with_context(|| format!("arms.{arm} (over base)"))?;
-                    config.validate().map_err(|e| anyhow::anyhow!("arms.{arm}: config: {e}"))?;
+                    config
+                        .validate()
+                        .map_err(|e| anyhow::anyhow!("arms.{arm}: config: {e}"))?;
                     runs.push(PlannedRun {
                         clip: clip_name.clone(),
                         arm: arm.clone(),
@@ -339,9 +342,8 @@ impl Experiment {
         let queue = Mutex::new(queue);
         let failures = Mutex::new(Vec::<String>::new());
         let multi = MultiProgress::new();
-        let style = ProgressStyle::with_template(
-            "{prefix:28} {bar:24} {human_pos}/{human_len}  {per_sec}  ETA {eta}  {msg}",
-        )?;
+        let style =
+            ProgressStyle::with_template("{prefix:28} {bar:24} {human_pos}/{human_len}  {per_sec}  ETA {eta}  {msg}")?;
         std::thread::scope(|scope| {
             for _ in 0..self.parallel.min(pending.max(1)) {
                 scope.spawn(|| {
@@ -390,10 +392,7 @@ impl Experiment {
         if !failures.is_empty() {
             bail!("{} run(s) failed:\n{}", failures.len(), failures.join("\n"));
         }
-        self.runs
-            .iter()
-            .map(|r| Ok((r.clone(), Self::state(r)?)))
-            .collect()
+        self.runs.iter().map(|r| Ok((r.clone(), Self::state(r)?))).collect()
     }
 }
 

@@ -269,7 +269,11 @@ pub fn train_run_with_progress(
         let e = evaluate_trainer(&trainer, &skeleton, &clip, config.final_episodes)?;
         write_atomically(&out.join(EVALUATION), serde_json::to_string_pretty(&e)?.as_bytes())?;
     }
-    bar.finish_with_message(if finished { "done" } else { "interrupted: checkpoint saved" });
+    bar.finish_with_message(if finished {
+        "done"
+    } else {
+        "interrupted: checkpoint saved"
+    });
     Ok(())
 }
 

@@ -57,11 +57,7 @@ fn deterministic_columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let keep: Vec<usize> = (0..t.columns.len())
         .filter(|&i| !timing.contains(&t.columns[i].as_str()))
         .collect();
-    let rows = t
-        .rows
-        .iter()
-        .map(|r| keep.iter().map(|&i| r[i]).collect())
-        .collect();
+    let rows = t.rows.iter().map(|r| keep.iter().map(|&i| r[i]).collect()).collect();
     (keep.iter().map(|&i| t.columns[i].clone()).collect(), rows)
 }
 
@@ -78,8 +74,14 @@ fn an_experiment_killed_midway_resumes_to_the_same_results_and_its_report_matche
     let started = Instant::now();
     let first = [run_dir(&dir, "baseline", 1), run_dir(&dir, "motion", 1)];
     while !first.iter().all(|d| d.join("checkpoint.mimic").exists()) {
-        assert!(started.elapsed() < Duration::from_secs(300), "no checkpoint within 5 minutes");
-        assert!(child.try_wait().unwrap().is_none(), "the experiment ended before it was killed");
+        assert!(
+            started.elapsed() < Duration::from_secs(300),
+            "no checkpoint within 5 minutes"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the experiment ended before it was killed"
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     child.kill().unwrap(); // SIGKILL
@@ -95,7 +97,10 @@ fn an_experiment_killed_midway_resumes_to_the_same_results_and_its_report_matche
     // A third time: nothing left to train, the runs are skipped (and the files do not change).
     let before = std::fs::read(run_dir(&dir, "motion", 2).join("metrics.csv")).unwrap();
     assert!(ppo(&["experiment", file_arg]).status().unwrap().success());
-    assert_eq!(before, std::fs::read(run_dir(&dir, "motion", 2).join("metrics.csv")).unwrap());
+    assert_eq!(
+        before,
+        std::fs::read(run_dir(&dir, "motion", 2).join("metrics.csv")).unwrap()
+    );
 
     // The same experiment, uninterrupted, elsewhere.
     let straight = temp_dir("experiment-straight");
@@ -167,8 +172,18 @@ fn an_experiment_killed_midway_resumes_to_the_same_results_and_its_report_matche
     }
     let cmp = clip.comparison("motion", Metric::FinalReturn).unwrap();
     let (m, b) = (
-        clip.arm("motion").unwrap().metric(Metric::FinalReturn).unwrap().mean.unwrap(),
-        clip.arm("baseline").unwrap().metric(Metric::FinalReturn).unwrap().mean.unwrap(),
+        clip.arm("motion")
+            .unwrap()
+            .metric(Metric::FinalReturn)
+            .unwrap()
+            .mean
+            .unwrap(),
+        clip.arm("baseline")
+            .unwrap()
+            .metric(Metric::FinalReturn)
+            .unwrap()
+            .mean
+            .unwrap(),
     );
     assert!((cmp.ratio.unwrap() - m / b).abs() < 1e-12, "ratio of the arms' means");
     let p = cmp.p_value.unwrap();

@@ -302,7 +302,11 @@ impl PolicyRunner {
             h.config.clip,
             h.samples,
             h.iteration,
-            if h.config.motion.enabled { ", motion term on" } else { "" }
+            if h.config.motion.enabled {
+                ", motion term on"
+            } else {
+                ""
+            }
         ));
         ui.horizontal(|ui| {
             let label = if self.playing { "pause" } else { "play" };

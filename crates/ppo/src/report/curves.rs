@@ -53,7 +53,10 @@ pub fn band(curves: &[Vec<(f64, f64)>], x_max: f64) -> Band {
             Some(m) => mean_piece.push((x, m)),
             None => flush(&mut mean_piece, &mut out.mean),
         }
-        match stats::bootstrap_mean_ci(&ys, CURVE_RESAMPLES, BOOTSTRAP_SEED ^ k as u64) {
+        // The same resamples at every grid point (common random numbers): with few seeds the
+        // percentile picks different resample means from point to point otherwise, and the band
+        // flickers with notches that mean nothing.
+        match stats::bootstrap_mean_ci(&ys, CURVE_RESAMPLES, BOOTSTRAP_SEED) {
             Some(ci) => band_piece.push((x, ci.lo, ci.hi)),
             None => flush(&mut band_piece, &mut out.band),
         }
