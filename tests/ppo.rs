@@ -604,3 +604,37 @@ fn every_motion_term_knob_is_set_from_a_config_table_or_flags_and_reaches_the_re
     assert!(err.contains("motion.window_s"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn tests_start_from_evenly_spread_phases_and_report_the_spread_of_their_returns() {
+    use std::sync::Arc;
+    let (s, walk) = crate::util::load("walk");
+    let (s, walk) = (Arc::new(s), Arc::new(walk));
+    let env = sim::EnvConfig::default();
+    // The mid-range action (all zeros): the character falls at a time that depends on the phase.
+    let mut calls = Vec::new();
+    let mut policy = |obs: &[f32]| {
+        calls.push(obs.len() / 197);
+        vec![0.0; obs.len() / 197 * 36]
+    };
+    let e = ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut policy).unwrap();
+    assert_eq!(e.start_phases, vec![0.0, 0.25, 0.5, 0.75]);
+    assert_eq!(calls[0], 4, "one batched policy call for the four episodes");
+    let r = &e.episode_normalized_returns;
+    assert_eq!(r.len(), 4);
+    let mean = r.iter().sum::<f64>() / 4.0;
+    let sd = (r.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 3.0).sqrt();
+    assert!((e.normalized_return - mean).abs() < 1e-12);
+    assert!(
+        (e.normalized_return_sd - sd).abs() < 1e-12 && sd > 0.0,
+        "the starts differ, so do the returns"
+    );
+    assert_eq!(e.normalized_return_min, r.iter().copied().fold(f64::INFINITY, f64::min));
+    assert!(e.no_fall_fraction < 1.0, "a zero action does not walk for 2 s");
+    // The same starts, hence the same numbers, whatever else differs (no RNG is involved).
+    let again = ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut |obs: &[f32]| {
+        vec![0.0; obs.len() / 197 * 36]
+    })
+    .unwrap();
+    assert_eq!(again, e);
+}
