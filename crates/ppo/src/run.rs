@@ -168,6 +168,10 @@ pub fn train_run_with_progress(
     let (mut trainer, skeleton, clip) = build_trainer(&config)?;
     if resume {
         checkpoint::restore(&mut trainer, &ckpt)?;
+        if trainer.samples < config.samples {
+            // An extended budget: the final evaluation of the shorter run no longer describes it.
+            let _ = std::fs::remove_file(out.join(EVALUATION));
+        }
     }
     std::fs::write(out.join("config.json"), serde_json::to_string_pretty(&config)?)?;
     let mut metrics = if resume {

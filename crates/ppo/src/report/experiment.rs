@@ -252,15 +252,16 @@ mod tests {
             "{ci:?}"
         );
 
-        // 0.9 first: motion seed 3 never got there (censored at the 1 M budget).
+        // 0.9 first: motion seed 3 has not got there, but it is still short of its budget, so it
+        // has no value yet (the budget would be no bound on it) and is left out.
         let m = motion
             .metric(Metric::SamplesTo {
                 level: 0.9,
                 sustained: false,
             })
             .unwrap();
-        assert_close(&m.values, &[0.4 * M, 0.5 * M, M]);
-        assert_eq!(m.censored, vec![false, false, true]);
+        assert_close(&m.values, &[0.4 * M, 0.5 * M]);
+        assert_eq!((m.censored.clone(), m.excluded.clone()), (vec![false, false], vec![3]));
         assert_eq!(m.reached(), 2);
         // AUC leaves out the run short of its budget.
         let auc = motion.metric(Metric::Auc).unwrap();

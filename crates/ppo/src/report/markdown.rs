@@ -130,12 +130,13 @@ pub fn render(summary: &ReportSummary) -> String {
         s,
         "Tests run periodically during training. For each level of normalised test return, *first* is the \
          first test at or above it and *sustained* the first of {SUSTAIN_TESTS} consecutive tests all at or \
-         above it; a run that never gets there is censored, its value taken as the budget (samples) or its \
-         last wall time, so a mean with censored runs understates the time, and the table says how many of n \
-         reached. *AUC* is the area under the test-return curve from 0 to the budget divided by the budget (0 \
+         above it; a run that trained its whole budget without getting there is censored, its value taken as \
+         the budget (samples) or its last wall time, so a mean with censored runs understates the time, and \
+         the table says how many of n reached; a run still short of its budget that has not got there yet \
+         has no value and is left out (\"k of n runs\"). *AUC* is the area under the test-return curve from 0 to the budget divided by the budget (0 \
          before the first test, linear between tests, held after the last): a mean return in [0, 1]; runs \
-         short of their budget are left out of it. *Final* is `evaluation.json`'s normalised return, else the \
-         mean of the last {FINAL_TESTS} tests.\n\n\
+         short of their budget are left out of it. *Final* is `evaluation.json`'s normalised return (written \
+         when a run reaches its budget), else, for a run at its budget, the mean of its last {FINAL_TESTS} tests.\n\n\
          Intervals are 95 % percentile bootstraps of the mean over seeds ({} resamples, \
          fixed seed); a ratio is an arm's mean over the baseline's, its interval from resampling both arms \
          independently. p is the two-sided Mann–Whitney U test of the per-seed values: exact (all splits of \

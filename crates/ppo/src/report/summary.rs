@@ -81,14 +81,19 @@ impl Metric {
         }
     }
 
-    /// The run's value and whether it is censored (the level was not reached); `None` when the
-    /// run has no value (AUC of a run short of its budget, final return of a run without tests).
+    /// The run's value and whether it is censored (the level was not reached within the budget);
+    /// `None` when the run has no value yet: a level not reached by a run still short of its
+    /// budget (it may reach it later, so the budget is no bound), the AUC of such a run, the final
+    /// return of a run without tests or short of its budget without an `evaluation.json`.
     #[must_use]
     pub fn value(&self, run: &RunSummary) -> Option<(f64, bool)> {
         match *self {
             Metric::SamplesTo { level, sustained } | Metric::WallTo { level, sustained } => {
                 let l = run.level(level)?;
                 let c = if sustained { l.sustained } else { l.first };
+                if !c.reached && !run.reached_budget {
+                    return None;
+                }
                 let v = if matches!(self, Metric::SamplesTo { .. }) {
                     c.samples
                 } else {
@@ -97,7 +102,10 @@ impl Metric {
                 Some((v, !c.reached))
             }
             Metric::Auc => (!run.auc_partial).then_some((run.auc, false)),
-            Metric::FinalReturn => run.final_return.map(|f| (f.value, false)),
+            Metric::FinalReturn => run
+                .final_return
+                .filter(|f| run.reached_budget || matches!(f.source, super::run::FinalSource::Evaluation { .. }))
+                .map(|f| (f.value, false)),
         }
     }
 }
