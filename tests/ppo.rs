@@ -638,3 +638,21 @@ fn tests_start_from_evenly_spread_phases_and_report_the_spread_of_their_returns(
     .unwrap();
     assert_eq!(again, e);
 }
+
+#[test]
+fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_panics() {
+    for (field, value, range) in [
+        ("norm_adv_clip", "0.0", "positive"),
+        ("norm_adv_clip", "nan", "positive"),
+        ("max_grad_norm", "-1.0", "non-negative"),
+        ("bound_loss_coef", "inf", "non-negative"),
+        ("test_episode_s", "0.0", "positive number of seconds"),
+        ("gamma", "1.0", "[0, 1)"),
+    ] {
+        let text = format!("{field} = {value}\n");
+        let config: PpoConfig = toml::from_str(&text).unwrap();
+        let err = config.validate().unwrap_err();
+        assert!(err.starts_with(field) && err.contains(range), "{text}: {err}");
+    }
+    assert!(PpoConfig::default().validate().is_ok());
+}

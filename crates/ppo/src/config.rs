@@ -162,32 +162,98 @@ impl PpoConfig {
 
     /// Checks ranges; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
-        let pos = |name: &str, ok: bool| {
+        fn check(name: &str, ok: bool, expected: &str, found: impl std::fmt::Display) -> Result<(), String> {
             if ok {
                 Ok(())
             } else {
-                Err(format!("{name}: out of range"))
+                Err(format!("{name}: expected {expected}, found {found}"))
             }
-        };
-        pos("num_envs", self.num_envs > 0)?;
-        pos("num_steps", self.num_steps > 0)?;
-        pos(
+        }
+        let positive = "a positive integer";
+        check("num_envs", self.num_envs > 0, positive, self.num_envs)?;
+        check("num_steps", self.num_steps > 0, positive, self.num_steps)?;
+        check(
             "minibatch_size",
             self.minibatch_size > 0 && self.minibatch_size <= self.batch_size(),
+            &format!("1 to num_envs × num_steps = {}", self.batch_size()),
+            self.minibatch_size,
         )?;
-        pos("update_epochs", self.update_epochs > 0)?;
-        pos("hidden", !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0))?;
-        pos("gamma", (0.0..1.0).contains(&self.gamma))?;
-        pos("gae_lambda", (0.0..=1.0).contains(&self.gae_lambda))?;
-        pos("clip_coef", self.clip_coef > 0.0)?;
-        pos("action_std", self.action_std > 0.0)?;
-        pos("actor_lr", self.actor_lr > 0.0 && self.actor_lr.is_finite())?;
-        pos("critic_lr", self.critic_lr > 0.0 && self.critic_lr.is_finite())?;
-        pos("checkpoint_every", self.checkpoint_every > 0)?;
-        pos("test_episodes", self.test_episodes > 0)?;
-        pos(
+        check("update_epochs", self.update_epochs > 0, positive, self.update_epochs)?;
+        check(
+            "hidden",
+            !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+            "one or more positive layer sizes",
+            format!("{:?}", self.hidden),
+        )?;
+        let f = |x: f32| f64::from(x);
+        let unit_open = |x: f64| x.is_finite() && (0.0..1.0).contains(&x);
+        let pos_f = |x: f64| x.is_finite() && x > 0.0;
+        let nonneg_f = |x: f64| x.is_finite() && x >= 0.0;
+        check("gamma", unit_open(f(self.gamma)), "a number in [0, 1)", self.gamma)?;
+        check(
+            "gae_lambda",
+            f(self.gae_lambda).is_finite() && (0.0..=1.0).contains(&self.gae_lambda),
+            "a number in [0, 1]",
+            self.gae_lambda,
+        )?;
+        check(
+            "clip_coef",
+            pos_f(f(self.clip_coef)),
+            "a positive number",
+            self.clip_coef,
+        )?;
+        check(
+            "norm_adv_clip",
+            pos_f(f(self.norm_adv_clip)),
+            "a positive number (normalised advantages are clipped to ±it)",
+            self.norm_adv_clip,
+        )?;
+        check(
+            "max_grad_norm",
+            nonneg_f(f(self.max_grad_norm)),
+            "a non-negative number (0 = no clipping)",
+            self.max_grad_norm,
+        )?;
+        check(
+            "bound_loss_coef",
+            nonneg_f(f(self.bound_loss_coef)),
+            "a non-negative number",
+            self.bound_loss_coef,
+        )?;
+        check(
+            "action_std",
+            pos_f(f(self.action_std)),
+            "a positive number",
+            self.action_std,
+        )?;
+        check("actor_lr", pos_f(self.actor_lr), "a positive number", self.actor_lr)?;
+        check("critic_lr", pos_f(self.critic_lr), "a positive number", self.critic_lr)?;
+        if let OptimizerConfig::Sgd { momentum } = self.optimizer {
+            check(
+                "optimizer.momentum",
+                momentum.is_finite() && (0.0..1.0).contains(&momentum),
+                "a number in [0, 1)",
+                momentum,
+            )?;
+        }
+        check(
+            "checkpoint_every",
+            self.checkpoint_every > 0,
+            positive,
+            self.checkpoint_every,
+        )?;
+        check("test_episodes", self.test_episodes > 0, positive, self.test_episodes)?;
+        check(
             "test_episode_s",
-            self.test_episode_s.is_finite() && self.test_episode_s > 0.0,
+            pos_f(self.test_episode_s),
+            "a positive number of seconds",
+            self.test_episode_s,
+        )?;
+        check(
+            "curriculum_samples",
+            !self.curriculum || self.curriculum_samples > 0,
+            "a positive number of samples with the curriculum on",
+            self.curriculum_samples,
         )?;
         let m = &self.motion;
         if !(m.window_s.is_finite() && m.window_s > 0.0 && m.window_s <= 10.0) {
