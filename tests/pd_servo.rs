@@ -205,7 +205,7 @@ fn passive_ragdoll_comes_to_rest_without_exploding() {
     assert!(com_y > 0.0 && com_y < 0.4, "COM at {com_y} m: lying on the ground");
 }
 
-/// The knee's hinge angle in the simulation (rad; negative is flexion, limits [−π, 0]).
+/// The knee's hinge angle in the simulation (rad; negative is flexion, limits [−3.14, 0]).
 fn knee_angle_rad(env: &ImitationEnv, knee: usize) -> f32 {
     kinematics::math::revolute_angle_rad(env.sim_state().pose.joint_rot_local[knee])
 }
@@ -266,4 +266,23 @@ fn a_knee_target_beyond_minus_pi_flexes_the_knee_and_its_wrapped_rotation_would_
         straight > -0.3,
         "the wrapped rotation must not flex it (negative control), got {straight} rad"
     );
+}
+
+#[test]
+fn a_hinge_without_limits_takes_any_target_without_a_panic() {
+    // DeepMimic writes "no limit" as low > high (LimLow 1, LimHigh 0); a user's character file may.
+    let (mut s, walk) = load("walk");
+    let knee = s.joint_id("right_knee").unwrap().0;
+    s.joints[knee].limits_rad[0] = kinematics::AxisLimit::NONE;
+    let mut env = env_for(&s, walk, held_config());
+    let mut obs = vec![0.0; env.observation_len()];
+    env.reset_at(0.0, &mut obs);
+    let action = vec![0.3; env.action_len()];
+    for _ in 0..5 {
+        let r = env.step(&action, &mut obs).unwrap();
+        assert!(r.reward.is_finite());
+    }
+    let mut targets = env.reference_state().pose.joint_rot_local.clone();
+    targets[knee] = Quat::from_rotation_z(2.5);
+    env.step_with_targets(&targets, &mut obs);
 }

@@ -79,7 +79,8 @@ pub fn evaluate(
     };
     let phases = start_phases(episodes);
     let hz = config.sim.control_hz;
-    let limit_steps = (episode_s * hz).round() as usize;
+    // The environment ends an episode at its first step with t ≥ limit (to within 1e-9).
+    let limit_steps = ((episode_s * hz) - 1e-9).ceil().max(1.0) as usize;
     let duration = clip.duration_s();
     let mut running: Vec<Episode> = phases
         .iter()
@@ -160,7 +161,11 @@ pub fn evaluate(
         mean_return: running.iter().map(|e| e.ret).sum::<f64>() / n,
         normalized_return: mean,
         normalized_return_sd: sd,
-        normalized_return_min: normalized.iter().copied().fold(f64::INFINITY, f64::min).min(1.0),
+        normalized_return_min: if normalized.is_empty() {
+            f64::NAN
+        } else {
+            normalized.iter().copied().fold(f64::INFINITY, f64::min)
+        },
         joint_error_mm: running.iter().map(|e| e.err_sum_mm).sum::<f64>() / steps.max(1) as f64,
         time_to_fall_s: running.iter().map(|e| e.env.episode_time_s()).sum::<f64>() / n,
         no_fall_fraction: running.iter().filter(|e| !e.fell).count() as f64 / n,

@@ -206,6 +206,10 @@ impl Experiment {
             }
         }
         let mut arm_names: Vec<String> = file.arms.keys().cloned().collect();
+        for arm in &arm_names {
+            safe_name("arm", arm)?;
+        }
+        arm_names.sort();
         let baseline = match &file.baseline {
             Some(b) if file.arms.contains_key(b) => b.clone(),
             Some(b) => bail!("baseline {b:?}: not one of the arms ({})", arm_names.join(", ")),

@@ -71,6 +71,14 @@ pub struct ActionSpace {
     names: Vec<String>,
 }
 
+/// A hinge's limits kept strictly inside `(−π, π)`: a rotation by exactly ±π reads back as either
+/// sign, which would wrap the target again (a limit of −π, clamped to, could come back as +π).
+#[must_use]
+pub fn hinge_range(low_rad: f32, high_rad: f32) -> (f32, f32) {
+    const EDGE: f32 = std::f32::consts::PI - 1e-4;
+    (low_rad.max(-EDGE), high_rad.min(EDGE))
+}
+
 impl ActionSpace {
     /// DeepMimic's layout for `skeleton`.
     #[must_use]
@@ -117,7 +125,7 @@ impl ActionSpace {
                         scale,
                         low: -1.0,
                         high: 1.0,
-                        limits_rad: Some((l.low_rad, l.high_rad)),
+                        limits_rad: l.is_limited().then(|| hinge_range(l.low_rad, l.high_rad)),
                     });
                     names.push(format!("{} angle", joint.name));
                 }

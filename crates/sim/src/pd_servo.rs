@@ -44,7 +44,11 @@ pub fn set_targets(world: &mut PhysicsWorld, humanoid: &Humanoid, skeleton: &Ske
             JointKind::Revolute => {
                 if let Some(ij) = world.impulse_joints.get_mut(handle, false) {
                     let l = joint.limits_rad[0];
-                    let angle = revolute_angle_rad(targets[j]).clamp(l.low_rad, l.high_rad);
+                    let mut angle = revolute_angle_rad(targets[j]);
+                    if l.is_limited() {
+                        let (lo, hi) = crate::action::hinge_range(l.low_rad, l.high_rad);
+                        angle = angle.clamp(lo, hi);
+                    }
                     ij.data.set_motor_position(JointAxis::AngX, angle, kp, kd);
                 }
             }

@@ -160,8 +160,10 @@ pub fn run_summary(run_dir: &Path, budget: u64) -> Result<RunSummary, ReportErro
     let levels = LEVELS
         .iter()
         .map(|&level| {
+            // The last iteration can overshoot the budget by part of a batch: a level first
+            // reached there must not rank after the runs that never reached it.
             let censored = Crossing {
-                samples: budget_f,
+                samples: budget_f.max(last_samples),
                 wall_s: last_wall_s,
                 reached: false,
             };

@@ -102,9 +102,10 @@ impl Metric {
                 Some((v, !c.reached))
             }
             Metric::Auc => (!run.auc_partial).then_some((run.auc, false)),
+            // An evaluation.json left by a shorter budget describes another run.
             Metric::FinalReturn => run
                 .final_return
-                .filter(|f| run.reached_budget || matches!(f.source, super::run::FinalSource::Evaluation { .. }))
+                .filter(|_| run.reached_budget)
                 .map(|f| (f.value, false)),
         }
     }
@@ -234,6 +235,21 @@ impl Comparison {
     pub fn new(arm: &ArmSummary, baseline: &ArmSummary, metric: Metric) -> Self {
         let values_of = |a: &ArmSummary| a.metric(metric).map_or(&[][..], |m| &m.values[..]).to_vec();
         let (x, y) = (values_of(arm), values_of(baseline));
+        // Wall times censored at each run's own last wall time are bounds of different sizes: a
+        // rank test or a ratio of means would order a short censored run before a real crossing.
+        let censored_wall = matches!(metric, Metric::WallTo { .. })
+            && [arm, baseline]
+                .iter()
+                .any(|a| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c)));
+        if censored_wall {
+            return Comparison {
+                arm: arm.arm.clone(),
+                metric,
+                ratio: None,
+                ci: None,
+                p_value: None,
+            };
+        }
         Comparison {
             arm: arm.arm.clone(),
             metric,
