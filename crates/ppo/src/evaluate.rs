@@ -150,11 +150,7 @@ pub fn evaluate(
     let n = episodes.max(1) as f64;
     let normalized: Vec<f64> = running.iter().map(|e| e.ret / e.max_steps as f64).collect();
     let mean = normalized.iter().sum::<f64>() / n;
-    let sd = if normalized.len() > 1 {
-        (normalized.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (normalized.len() - 1) as f64).sqrt()
-    } else {
-        0.0
-    };
+    let sd = crate::report::stats::sample_sd(&normalized).unwrap_or(0.0);
     let steps: usize = running.iter().map(|e| e.steps).sum();
     Ok(Evaluation {
         episodes,

@@ -175,16 +175,6 @@ impl KeypointHistory {
         }
     }
 
-    /// Records keypoint positions given directly (`[num_keypoints]`, world frame) at `t_s`.
-    /// Allocation-free.
-    pub fn push_positions(&mut self, t_s: f64, positions_world_m: &[Vec3A]) -> Result<(), MotionEncodingError> {
-        debug_assert_eq!(positions_world_m.len(), self.num_keypoints);
-        let slot = self.next_slot(t_s)?;
-        self.positions_world_m[slot * self.num_keypoints..(slot + 1) * self.num_keypoints]
-            .copy_from_slice(positions_world_m);
-        Ok(())
-    }
-
     /// The two records around `t_s`, or `None` if `t_s` is older than the oldest record or newer than
     /// the newest (the window is not yet covered).
     #[must_use]

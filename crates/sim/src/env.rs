@@ -35,6 +35,27 @@ use crate::humanoid::Humanoid;
 use crate::observation::{observation_len, write_observation};
 use crate::pd_servo::set_targets;
 
+/// The rigid motion `p ↦ rot·p + shift` that carries world points of the reference recorded in
+/// cycle `from_cycle` (anchored at `from_offset`) into cycle `to_cycle` (anchored at `to_offset`):
+/// every seam in between ([`Clip::cycle_seam`]), then the change of anchor. Normally one seam; a
+/// control period longer than the clip would cross several.
+fn carry_across_seams(
+    clip: &Clip,
+    from_cycle: i64,
+    to_cycle: i64,
+    from_offset: glam::Vec3A,
+    to_offset: glam::Vec3A,
+) -> (Quat, glam::Vec3A) {
+    // In clip coordinates (anchor removed) through each seam, then anchored anew.
+    let (mut rot, mut shift) = (Quat::IDENTITY, -from_offset);
+    for c in from_cycle + 1..=to_cycle {
+        let (turn, end, start) = clip.cycle_seam(c);
+        rot = turn * rot;
+        shift = turn * (shift - glam::Vec3A::from(end)) + glam::Vec3A::from(start);
+    }
+    (rot, shift + to_offset)
+}
+
 /// How a control step ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum StepOutcome {
@@ -405,14 +426,12 @@ impl ImitationEnv {
             self.clip.sample_pose(t, skeleton, pose);
             pose.root_pos_world_m += self.ref_offset_m;
             self.scratch.world.update_positions(pose);
-            if wraps {
+            let then_cycle = self.clip.locate(t).cycle;
+            if wraps && then_cycle < now_cycle {
                 let offset = glam::Vec3A::from(self.ref_offset_m);
-                for c in self.clip.locate(t).cycle + 1..=now_cycle {
-                    let (turn, end, start) = self.clip.cycle_seam(c);
-                    let (end, start) = (glam::Vec3A::from(end) + offset, glam::Vec3A::from(start) + offset);
-                    for p in &mut self.scratch.world.joint_pos_world_m {
-                        *p = turn * (*p - end) + start;
-                    }
+                let (rot, shift) = carry_across_seams(&self.clip, then_cycle, now_cycle, offset, offset);
+                for p in &mut self.scratch.world.joint_pos_world_m {
+                    *p = rot * *p + shift;
                 }
             }
             let t_episode = -(k as f64) * dt;
@@ -532,13 +551,8 @@ impl ImitationEnv {
             self.ref_offset_m.z = sim_root.z - clip_root.z;
             if self.continuous_history {
                 let new_offset = glam::Vec3A::from(self.ref_offset_m);
-                // Normally one seam; a control period longer than the clip would cross several.
-                for c in self.cycle + 1..=cycle {
-                    let (turn, end, start) = self.clip.cycle_seam(c);
-                    let from = glam::Vec3A::from(end) + old_offset;
-                    let to = glam::Vec3A::from(start) + if c == cycle { new_offset } else { old_offset };
-                    self.history.reference.map_positions(|p| turn * (p - from) + to);
-                }
+                let (rot, shift) = carry_across_seams(&self.clip, self.cycle, cycle, old_offset, new_offset);
+                self.history.reference.map_positions(|p| rot * p + shift);
             }
             self.cycle = cycle;
         }
