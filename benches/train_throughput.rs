@@ -1,6 +1,8 @@
 //! End-to-end training throughput on the imitation task: samples/s and the split between
 //! simulation, policy inference and learning, at the default settings (16 environments, 256 steps,
-//! 1024-512 networks, one epoch of 256-sample minibatches).
+//! 1024-512 networks, one epoch of 256-sample minibatches), with the phases one after the other and
+//! overlapped (`overlap = true`: the learner works on the last rollout while the next is collected,
+//! so the split's sum exceeds the wall time).
 //!
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
 //! default 6, the first is a warm-up).
@@ -15,9 +17,15 @@ fn main() -> anyhow::Result<()> {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(6);
-    for (label, motion) in [("walk", false), ("walk + motion term", true)] {
+    for (label, motion, overlap) in [
+        ("walk", false, false),
+        ("walk, overlap", false, true),
+        ("walk + motion term", true, false),
+        ("walk + motion term, overlap", true, true),
+    ] {
         let config = PpoConfig {
             clip: "walk".into(),
+            overlap,
             motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
             ..PpoConfig::default()

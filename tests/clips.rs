@@ -100,6 +100,28 @@ fn zero_or_negative_duration_is_rejected() {
     assert!(e.contains("frame 0, column 0"), "{e}");
 }
 
+/// A duration too small to move the clip's time forward in f64 (here 1e-17 s after 1 s) used to reach
+/// an assertion in `Clip::from_frames`; it is a parse error naming the frame, and the same clip with
+/// a representable duration (1e-9 s) still loads (the negative control).
+#[test]
+fn a_frame_duration_below_the_time_resolution_is_rejected_and_named() {
+    let skeleton = kinematics::humanoid3d();
+    let clip = |d: &str| {
+        format!(r#"{{"Loop":"wrap","Frames":[[1.0,{ZERO_POSE}],[{d},{ZERO_POSE}],[0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#)
+    };
+    let e = parse_err("tiny.txt", &clip("1e-17"));
+    assert!(
+        e.contains("tiny.txt") && e.contains("frame 1, column 0") && e.contains("below f64 resolution"),
+        "{e}"
+    );
+    let file = kinematics::ClipFile::parse(&clip("1e-9"), std::path::Path::new("ok.txt"), &skeleton).unwrap();
+    let c = kinematics::Clip::from_file(&file, &skeleton, kinematics::ClipOptions::default());
+    assert!((c.duration_s() - (1.1 + 1e-9)).abs() < 1e-12);
+    let huge = format!(r#"{{"Loop":"wrap","Frames":[[1e308,{ZERO_POSE}],[1e308,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#);
+    let e = parse_err("huge.txt", &huge);
+    assert!(e.contains("frame 1") && e.contains("overflows"), "{e}");
+}
+
 #[test]
 fn unknown_loop_mode_and_empty_frames_are_rejected() {
     let e = parse_err(

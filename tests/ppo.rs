@@ -242,6 +242,123 @@ fn save_kill_resume_gives_the_same_parameters_as_running_straight_through() {
 }
 
 #[test]
+fn ppo_with_overlap_still_learns_to_reach_a_point() {
+    let mut trainer = ppo::train::Trainer::new(
+        PpoConfig {
+            overlap: true,
+            ..point_config()
+        },
+        PointEnv::new(16, 3),
+    );
+    let mut last = 0.0;
+    while trainer.samples < 60_000 {
+        last = trainer.iteration().unwrap().0.mean_reward;
+    }
+    eprintln!("point reaching with overlap: mean reward per step {last:.3}");
+    assert!(last > 0.75, "mean reward per step after 60k samples: {last}");
+}
+
+fn overlapped() -> PpoConfig {
+    PpoConfig {
+        overlap: true,
+        ..small()
+    }
+}
+
+/// `iterations` of `config` in a rayon pool of `threads` threads.
+fn train_in_pool(config: PpoConfig, threads: usize, iterations: usize) -> ppo::train::Trainer<PointEnv> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut t = ppo::train::Trainer::new(config, PointEnv::new(4, 9));
+        for _ in 0..iterations {
+            t.iteration().unwrap();
+        }
+        t
+    })
+}
+
+#[test]
+fn overlapped_training_is_the_same_on_one_thread_or_two_and_resumes_exactly() {
+    let one = train_in_pool(overlapped(), 1, 4);
+    let two = train_in_pool(overlapped(), 2, 4);
+    assert_eq!(
+        params(&one),
+        params(&two),
+        "the interleaving of the two halves changed the run"
+    );
+    assert_eq!(one.normalizer, two.normalizer);
+    // Overlap is a different algorithm (one update of lag), so the sequential run differs.
+    let sequential = train_in_pool(small(), 2, 4);
+    assert_ne!(params(&sequential).0, params(&one).0, "overlap had no effect");
+
+    let dir = std::env::temp_dir().join(format!("mimic-overlap-resume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("checkpoint.mimic");
+    let first = train_in_pool(overlapped(), 2, 2);
+    assert!(
+        first.pending.is_some(),
+        "an overlapped run holds the next rollout between iterations"
+    );
+    ppo::checkpoint::save(&first, &ckpt).unwrap();
+    let (header, sections) = ppo::checkpoint::read(&ckpt).unwrap();
+    assert_eq!(sections.len(), 5, "the pending rollout is saved");
+    assert!(header.shuffle_rng_word_pos.is_some());
+    drop(first);
+    let resume = |drop_pending: bool| {
+        let mut t = ppo::train::Trainer::new(overlapped(), PointEnv::new(4, 9));
+        ppo::checkpoint::restore(&mut t, &ckpt).unwrap();
+        if drop_pending {
+            t.pending = None;
+        }
+        for _ in 0..2 {
+            t.iteration().unwrap();
+        }
+        t
+    };
+    let resumed = resume(false);
+    assert_eq!(resumed.samples, one.samples);
+    assert_eq!(params(&resumed), params(&one), "parameters differ after resume");
+    assert_eq!(resumed.normalizer, one.normalizer);
+    // Negative control: a resume that recollects instead of learning on the saved rollout diverges.
+    assert_ne!(params(&resume(true)).0, params(&one).0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn with_overlap_the_learner_trains_on_data_from_the_policy_one_update_behind() {
+    use burn::tensor::{Device, Tensor, TensorData};
+    let mut t = ppo::train::Trainer::new(overlapped(), PointEnv::new(4, 9));
+    t.iteration().unwrap();
+    let before = t.actor.clone();
+    t.iteration().unwrap(); // learns on the rollout of iteration 1, collects the next with `before`
+    let pending = t.pending.as_ref().unwrap();
+    let logp = |actor: &ppo::policy::Actor| -> Vec<f32> {
+        let d = Device::default().autodiff();
+        let rows = pending.len();
+        let x = Tensor::<2>::from_data(TensorData::new(pending.obs.clone(), [rows, pending.d_obs]), &d);
+        let a = Tensor::<2>::from_data(TensorData::new(pending.actions.clone(), [rows, pending.d_act]), &d);
+        let lp = ppo::policy::log_prob(actor.mean.forward(x), actor.log_std.val(), a);
+        lp.into_data().as_slice::<f32>().unwrap().to_vec()
+    };
+    let worst = |lp: Vec<f32>| {
+        lp.iter()
+            .zip(&pending.logp)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0_f32, f32::max)
+    };
+    let behind = worst(logp(&before));
+    let current = worst(logp(&t.actor));
+    assert!(
+        behind < 1e-3,
+        "stored log-probabilities are the behaviour policy's (off by {behind})"
+    );
+    assert!(
+        current > 10.0 * behind.max(1e-5),
+        "the current policy has moved on ({current} vs {behind})"
+    );
+}
+
+#[test]
 fn corrupted_or_truncated_checkpoints_give_clear_errors() {
     let dir = std::env::temp_dir().join(format!("mimic-corrupt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -270,6 +387,28 @@ fn corrupted_or_truncated_checkpoints_give_clear_errors() {
     std::fs::write(&altered, &flipped).unwrap();
     let e = ppo::checkpoint::restore(&mut t, &altered).unwrap_err().to_string();
     assert!(e.contains("checksum"), "{e}");
+
+    // A changed header (the iteration counter) is caught by the whole-file checksum ...
+    let key = b"\"iteration\":1,";
+    let at = good
+        .windows(key.len())
+        .position(|w| w == key)
+        .expect("the header holds the counter");
+    let mut header_changed = good.clone();
+    header_changed[at + key.len() - 2] = b'7';
+    let edited = dir.join("edited.mimic");
+    std::fs::write(&edited, &header_changed).unwrap();
+    let e = ppo::checkpoint::restore(&mut t, &edited).unwrap_err().to_string();
+    assert!(e.contains("edited.mimic") && e.contains("checksum"), "{e}");
+    // ... which the version-1 layout (no trailer, payload checksum only) could not catch: the same
+    // edit in a version-1 file loads, with the wrong counter (negative control; v1 files still load).
+    let magic = b"MIMIC-CHECKPOINT 2\n".len();
+    let mut v1 = b"MIMIC-CHECKPOINT 1\n".to_vec();
+    v1.extend_from_slice(&header_changed[magic..header_changed.len() - 8]);
+    let old = dir.join("v1.mimic");
+    std::fs::write(&old, &v1).unwrap();
+    let mut fresh = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    assert_eq!(ppo::checkpoint::restore(&mut fresh, &old).unwrap().iteration, 7);
 
     let junk = dir.join("junk.mimic");
     std::fs::write(&junk, b"hello").unwrap();
@@ -655,4 +794,68 @@ fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_pani
         assert!(err.starts_with(field) && err.contains(range), "{text}: {err}");
     }
     assert!(PpoConfig::default().validate().is_ok());
+}
+
+/// Invariant: without overlap, training is what it was when the walk motion-term experiment was
+/// recorded: the first iterations of its baseline seed 1, rebuilt from its `config.json`, give the
+/// rows of its committed `metrics.csv` to the last bit (so the rollout/update split, and any later
+/// refactor, changes no sequential run).
+#[test]
+fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
+    let run =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-motion/walk/baseline/seed-1");
+    let config: PpoConfig = serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+    assert!(!config.overlap, "recorded before overlap existed");
+    let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let column = |row: &str, name: &str| -> f64 {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        row.split(',').nth(i).unwrap().parse().unwrap()
+    };
+    let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
+    for row in lines.take(2) {
+        let (s, _) = trainer.iteration().unwrap();
+        for (name, got) in [
+            ("train_return", s.train_return),
+            ("mean_reward", s.mean_reward),
+            ("policy_loss", s.policy_loss),
+            ("value_loss", s.value_loss),
+            ("approx_kl", s.approx_kl),
+            ("pose", s.reward_terms[0]),
+        ] {
+            assert_eq!(f64::from(got), column(row, name), "iteration {}: {name}", s.iteration);
+        }
+        assert_eq!(s.segments as f64, column(row, "segments"));
+    }
+}
+
+/// `--resume` keeps the saved configuration: a flag that would change the run is an error naming
+/// it; `--samples` and `--threads` are accepted (the negative control).
+#[test]
+fn resuming_with_a_flag_that_would_change_the_run_is_an_error_naming_it() {
+    use clap::Parser;
+    let parse = |args: &[&str]| ppo::cli::Cli::try_parse_from(args).unwrap();
+    let e = parse(&[
+        "ppo",
+        "--resume",
+        "runs/x",
+        "--seed",
+        "3",
+        "--motion",
+        "--actor-lr",
+        "1e-4",
+    ])
+    .check_resume_flags()
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("--seed") && e.contains("--motion") && e.contains("--actor-lr") && !e.contains("--clip"),
+        "{e}"
+    );
+    parse(&["ppo", "--resume", "runs/x", "--samples", "9000000", "--threads", "1"])
+        .check_resume_flags()
+        .unwrap();
+    // Without --resume the same flags configure a new run.
+    parse(&["ppo", "--seed", "3", "--motion"]).check_resume_flags().unwrap();
 }

@@ -108,6 +108,23 @@ pub enum ClipFileError {
         /// The value.
         found: f64,
     },
+    /// A frame duration that cannot be represented at the clip's time so far: adding it leaves the
+    /// time unchanged (below f64 resolution there) or overflows it.
+    #[error(
+        "{path}: frame {frame}, column 0 (frame duration): {found} s added to the clip's time of {time_s} s {what}; expected a duration that moves the time forward by a representable amount"
+    )]
+    FrameTime {
+        /// The file.
+        path: PathBuf,
+        /// Frame index.
+        frame: usize,
+        /// The duration.
+        found: f64,
+        /// The cumulative time before the frame (s).
+        time_s: f64,
+        /// What went wrong.
+        what: &'static str,
+    },
     /// A quaternion whose four numbers are all (nearly) zero.
     #[error("{path}: frame {frame}, columns {column}..{} ({meaning}): quaternion has norm {norm}, cannot be normalised", column + 3)]
     ZeroQuaternion {
@@ -269,6 +286,7 @@ impl ClipFile {
         let pose = skeleton.pose_width();
         let width = pose + 1;
         let mut frames = Vec::with_capacity(frames_json.len());
+        let mut time_s = 0.0_f64;
         for (f, frame) in frames_json.iter().enumerate() {
             let found = match frame {
                 Value::Array(a) if a.len() == width => None,
@@ -313,6 +331,26 @@ impl ClipFile {
                     frame: f,
                     found: row[0],
                 });
+            }
+            if f + 1 < frames_json.len() {
+                let next_s = time_s + row[0];
+                let what = if !next_s.is_finite() {
+                    Some("overflows")
+                } else if next_s <= time_s {
+                    Some("leaves it unchanged (below f64 resolution)")
+                } else {
+                    None
+                };
+                if let Some(what) = what {
+                    return Err(ClipFileError::FrameTime {
+                        path: p(),
+                        frame: f,
+                        found: row[0],
+                        time_s,
+                        what,
+                    });
+                }
+                time_s = next_s;
             }
             for (c, meaning) in quaternion_columns(skeleton) {
                 let norm = row[c..c + 4].iter().map(|x| x * x).sum::<f64>().sqrt();

@@ -1,10 +1,16 @@
 //! [`Checkpoint`]: everything needed to resume a run, in one file written atomically.
 //!
-//! Layout: the magic line `MIMIC-CHECKPOINT 1\n`, an 8-byte little-endian header length, a JSON
+//! Layout: the magic line `MIMIC-CHECKPOINT 2\n`, an 8-byte little-endian header length, a JSON
 //! header (counters, RNG positions, normaliser, config, section lengths, FNV-1a checksum of the
-//! payload), then the payload: actor, critic, actor optimiser and critic optimiser as Burn records.
-//! It is written to `NAME.tmp` and renamed over `NAME`, so a reader sees the old checkpoint or the
-//! new one, never half of one. A truncated or altered file gives [`CheckpointError`], not a panic.
+//! payload), then the payload: actor, critic, actor optimiser and critic optimiser as Burn records,
+//! and, for a run with `overlap`, the pending rollout (collected, not yet learned on); last, an
+//! 8-byte FNV-1a 64 of everything before it, so a flipped bit in the header (counters, normaliser,
+//! RNG positions) is caught too. Version-1 files (no trailer) still load, checked by the payload
+//! checksum alone.
+//!
+//! It is written to `NAME.tmp`, flushed to disk (`fsync`), renamed over `NAME` and the directory
+//! flushed, so after a kill or a power cut a reader finds the old checkpoint or the new one, never
+//! half of one. A truncated or altered file gives [`CheckpointError`], not a panic.
 
 use std::path::{Path, PathBuf};
 
@@ -18,7 +24,8 @@ use crate::envs::VecEnvironment;
 use crate::normalizer::Normalizer;
 use crate::train::Trainer;
 
-const MAGIC: &[u8] = b"MIMIC-CHECKPOINT 1\n";
+const MAGIC: &[u8] = b"MIMIC-CHECKPOINT 2\n";
+const MAGIC_V1: &[u8] = b"MIMIC-CHECKPOINT 1\n";
 
 /// A checkpoint that cannot be read or written.
 #[derive(Debug, thiserror::Error)]
@@ -59,15 +66,19 @@ pub struct Header {
     pub samples: u64,
     /// Iterations so far.
     pub iteration: u64,
-    /// Trainer RNG position.
+    /// Trainer RNG position (action noise; without overlap also the shuffling).
     pub rng_word_pos: String,
+    /// Shuffling RNG position of a run with overlap (absent in checkpoints from before overlap).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shuffle_rng_word_pos: Option<String>,
     /// Environment RNG positions.
     pub env_rng_word_pos: Vec<String>,
     /// Observation normaliser.
     pub normalizer: Normalizer,
     /// Observation and action widths.
     pub dims: (usize, usize),
-    /// Lengths of the payload sections (actor, critic, actor optimiser, critic optimiser).
+    /// Lengths of the payload sections (actor, critic, actor optimiser, critic optimiser, and the
+    /// pending rollout when there is one).
     pub sections: Vec<u64>,
     /// FNV-1a 64 of the payload.
     pub checksum: u64,
@@ -96,18 +107,25 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
         source,
     };
     let rec = |e: burn::store::RecordError| corrupt(path, format!("serialising: {e}"));
-    let blobs: Vec<Vec<u8>> = vec![
+    let mut blobs: Vec<Vec<u8>> = vec![
         trainer.actor.clone().into_record().into_bytes().map_err(rec)?.to_vec(),
         trainer.critic.clone().into_record().into_bytes().map_err(rec)?.to_vec(),
         trainer.actor_opt.into_bytes().map_err(rec)?.to_vec(),
         trainer.critic_opt.into_bytes().map_err(rec)?.to_vec(),
     ];
+    if let Some(pending) = &trainer.pending {
+        blobs.push(pending.to_bytes());
+    }
     let payload: Vec<u8> = blobs.concat();
     let header = Header {
         config: trainer.config.clone(),
         samples: trainer.samples,
         iteration: trainer.iteration,
         rng_word_pos: trainer.rng.get_word_pos().to_string(),
+        shuffle_rng_word_pos: trainer
+            .config
+            .overlap
+            .then(|| trainer.shuffle_rng.get_word_pos().to_string()),
         env_rng_word_pos: trainer.envs.rng_positions().iter().map(u128::to_string).collect(),
         normalizer: trainer.normalizer.clone(),
         dims: (trainer.envs.observation_len(), trainer.envs.action_len()),
@@ -120,9 +138,31 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
     out.extend_from_slice(&(json.len() as u64).to_le_bytes());
     out.extend_from_slice(&json);
     out.extend_from_slice(&payload);
+    let whole = fnv1a(&out);
+    out.extend_from_slice(&whole.to_le_bytes());
+    write_durably(path, &out).map_err(io)
+}
+
+/// Writes `bytes` to `path` so that a crash leaves the old file or the new one: into `PATH.tmp`,
+/// `fsync`, rename over `path`, then `fsync` of the directory (where the platform allows).
+pub fn write_durably(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, &out).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    drop(f);
+    std::fs::rename(&tmp, path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    // Directories cannot be opened for syncing everywhere (Windows); the rename is then as durable
+    // as the platform makes it.
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
 }
 
 /// Reads a checkpoint's header and payload sections, verifying structure and checksum.
@@ -131,10 +171,23 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
         path: path.to_owned(),
         source,
     })?;
-    if !data.starts_with(MAGIC) {
+    let rest = if data.starts_with(MAGIC) {
+        if data.len() < MAGIC.len() + 8 {
+            return Err(corrupt(path, "truncated before the header length"));
+        }
+        let (body, trailer) = data.split_at(data.len() - 8);
+        if fnv1a(body) != u64::from_le_bytes(trailer.try_into().expect("8 bytes")) {
+            return Err(corrupt(
+                path,
+                "checksum mismatch: the file was truncated or altered (the whole-file checksum differs)",
+            ));
+        }
+        &body[MAGIC.len()..]
+    } else if data.starts_with(MAGIC_V1) {
+        &data[MAGIC_V1.len()..]
+    } else {
         return Err(corrupt(path, "missing the MIMIC-CHECKPOINT header"));
-    }
-    let rest = &data[MAGIC.len()..];
+    };
     if rest.len() < 8 {
         return Err(corrupt(path, "truncated before the header length"));
     }
@@ -164,8 +217,11 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
         sections.push(payload[at..at + len as usize].to_vec());
         at += len as usize;
     }
-    if sections.len() != 4 {
-        return Err(corrupt(path, format!("expected 4 sections, found {}", sections.len())));
+    if !(4..=5).contains(&sections.len()) {
+        return Err(corrupt(
+            path,
+            format!("expected 4 or 5 sections, found {}", sections.len()),
+        ));
     }
     Ok((header, sections))
 }
@@ -221,5 +277,29 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
         .map(|s| pos(s))
         .collect::<Result<Vec<_>, _>>()?;
     trainer.envs.set_rng_positions(&env_pos);
+    if let Some(p) = &header.shuffle_rng_word_pos {
+        trainer.shuffle_rng.set_word_pos(pos(p)?);
+    }
+    trainer.pending = match sections.get(4) {
+        Some(bytes) => {
+            let r = crate::rollout::Rollout::from_bytes(bytes).map_err(|e| corrupt(path, e))?;
+            if (r.num_envs, r.num_steps, r.d_obs, r.d_act)
+                != (trainer.envs.num_envs(), trainer.config.num_steps, dims.0, dims.1)
+            {
+                return Err(CheckpointError::Mismatch {
+                    path: path.to_owned(),
+                    reason: format!(
+                        "pending rollout of {} environments × {} steps, this run has {} × {}",
+                        r.num_envs,
+                        r.num_steps,
+                        trainer.envs.num_envs(),
+                        trainer.config.num_steps
+                    ),
+                });
+            }
+            Some(r)
+        }
+        None => None,
+    };
     Ok(header)
 }

@@ -51,6 +51,9 @@ pub struct Cli {
     /// Worker threads (0 = all cores).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Learn on the last rollout while the next is collected (`--overlap`, or `--overlap false`).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    pub overlap: Option<bool>,
     /// Hidden layer sizes, comma separated (default 1024,512).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
@@ -158,6 +161,7 @@ impl Cli {
             num_envs,
             num_steps,
             threads,
+            overlap,
             hidden,
             actor_lr,
             critic_lr,
@@ -188,6 +192,45 @@ impl Cli {
         c.curriculum |= self.curriculum;
         c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
         Ok(c)
+    }
+
+    /// With `--resume`, the flags given that would change the run (every one but `--samples`, which
+    /// extends the budget, and `--threads`, which changes no result): an error naming them, since
+    /// a resumed run keeps its saved configuration.
+    pub fn check_resume_flags(&self) -> anyhow::Result<()> {
+        if self.resume.is_none() {
+            return Ok(());
+        }
+        let given = [
+            ("--clip", self.clip.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--config", self.config.is_some()),
+            ("--num-envs", self.num_envs.is_some()),
+            ("--num-steps", self.num_steps.is_some()),
+            ("--overlap", self.overlap.is_some()),
+            ("--hidden", self.hidden.is_some()),
+            ("--reward-preset", self.reward_preset.is_some()),
+            ("--motion", self.motion),
+            ("--motion-weight", self.motion_weight.is_some()),
+            ("--motion-window", self.motion_window.is_some()),
+            ("--motion-scale", self.motion_scale.is_some()),
+            ("--curriculum", self.curriculum),
+            ("--actor-lr", self.actor_lr.is_some()),
+            ("--critic-lr", self.critic_lr.is_some()),
+            ("--update-epochs", self.update_epochs.is_some()),
+            ("--minibatch-size", self.minibatch_size.is_some()),
+            ("--test-every", self.test_every.is_some()),
+            ("--sim-hz", self.sim_hz.is_some()),
+        ];
+        let changing: Vec<&str> = given.iter().filter(|(_, set)| *set).map(|(name, _)| *name).collect();
+        if changing.is_empty() {
+            return Ok(());
+        }
+        anyhow::bail!(
+            "--resume continues a run with the configuration saved in its checkpoint; {} would change it \
+             (only --samples, to extend the budget, and --threads may be given; start a new run with --out to change settings)",
+            changing.join(", ")
+        )
     }
 
     /// The run directory for a new run.

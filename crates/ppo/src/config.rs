@@ -35,6 +35,11 @@ pub struct PpoConfig {
     pub num_steps: usize,
     /// Worker threads for the environments (0 = all cores).
     pub threads: usize,
+    /// Overlap the phases: learn on the last rollout while the next is collected (on a second
+    /// thread), so the policy lags one update behind the data; off, each iteration collects and
+    /// then learns, as DeepMimic. Needs `threads` ≥ 2 (or 0 on a machine with 2 or more cores) to
+    /// gain anything; the result does not depend on the thread count.
+    pub overlap: bool,
     /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
     pub hidden: Vec<usize>,
     /// Discount γ. DeepMimic: 0.95.
@@ -105,6 +110,7 @@ impl Default for PpoConfig {
             num_envs: 16,
             num_steps: 256,
             threads: 0,
+            overlap: false,
             hidden: vec![1024, 512],
             gamma: 0.95,
             gae_lambda: 0.95,

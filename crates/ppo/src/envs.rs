@@ -53,7 +53,7 @@ pub struct EpisodeStats {
 }
 
 /// N environments stepped together with flat `[num_envs, …]` buffers.
-pub trait VecEnvironment {
+pub trait VecEnvironment: Send {
     /// Number of environments.
     fn num_envs(&self) -> usize;
     /// Observation width.

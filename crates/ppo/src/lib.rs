@@ -6,7 +6,8 @@
 //! - [`gae`]: advantages with typed endings (falls are terminal, time limits bootstrap).
 //! - [`update`]: clipped surrogate, value and bound losses, global gradient-norm clipping.
 //! - [`normalizer`]: running observation statistics, frozen after a budget, phase kept fixed.
-//! - [`train`]: the loop, top to bottom; [`checkpoint`]: everything needed to resume, written
+//! - [`rollout`]: collecting a rollout under a frozen policy; [`learn`]: the PPO update on one.
+//! - [`train`]: the loop, sequential or overlapped; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
 //!
 //! # Backend
@@ -34,10 +35,12 @@ pub mod envs;
 pub mod evaluate;
 pub mod experiment;
 pub mod gae;
+pub mod learn;
 pub mod metrics;
 pub mod normalizer;
 pub mod policy;
 pub mod report;
+pub mod rollout;
 pub mod run;
 pub mod train;
 pub mod update;

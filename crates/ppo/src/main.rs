@@ -49,8 +49,15 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&e)?);
         return Ok(());
     }
+    cli.check_resume_flags()?;
     let (config, out, resume) = match &cli.resume {
-        Some(dir) => (resume_config(dir, cli.samples)?, dir.clone(), true),
+        Some(dir) => {
+            let mut c = resume_config(dir, cli.samples)?;
+            if let Some(threads) = cli.threads {
+                c.threads = threads;
+            }
+            (c, dir.clone(), true)
+        }
         None => {
             let c = cli.resolve()?;
             let out = cli.out_dir(&c);

@@ -202,7 +202,7 @@ pub fn train_run_with_progress(
             ));
         }
         let (s, _) = trainer.iteration()?;
-        let terms = trainer.envs.drain_reward_terms().unwrap_or([f32::NAN; 6]);
+        let terms = s.reward_terms;
         let mut test = [f64::NAN; 5];
         if config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
             let e = evaluate_trainer(&trainer, &skeleton, &clip, config.test_episodes)?;
@@ -284,12 +284,10 @@ pub fn train_run_with_progress(
 /// File name of a finished run's final evaluation.
 pub const EVALUATION: &str = "evaluation.json";
 
-/// Writes `bytes` to `path` through a temporary file renamed into place.
+/// Writes `bytes` to `path` durably: a temporary file, flushed, renamed into place
+/// ([`checkpoint::write_durably`]).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
-    Ok(())
+    checkpoint::write_durably(path, bytes).with_context(|| format!("writing {}", path.display()))
 }
 
 fn write_plot(out: &Path) -> anyhow::Result<()> {

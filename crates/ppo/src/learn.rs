@@ -1,0 +1,192 @@
+//! The PPO update on one [`Rollout`]: values and bootstrap from the critic, GAE, advantage
+//! normalisation and clipping, then epochs × minibatches of the clipped-surrogate actor step and the
+//! critic step.
+//!
+//! It reads only the rollout, the networks, their optimisers and the shuffling RNG, so it can run on
+//! one core while the next rollout is collected on the other ([`crate::train`]'s overlap).
+
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::tensor::Device;
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::PpoConfig;
+use crate::gae::compute_gae;
+use crate::policy::{Actor, Critic, log_prob};
+use crate::rollout::Rollout;
+use crate::train::ValueScale;
+use crate::update::{bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss};
+
+/// The networks and optimisers an update changes.
+pub struct Networks<'a> {
+    /// Policy, on the autodiff device.
+    pub actor: &'a mut Actor,
+    /// Critic, on the autodiff device.
+    pub critic: &'a mut Critic,
+    /// Actor optimiser.
+    pub actor_opt: &'a mut ModuleOptimizer,
+    /// Critic optimiser.
+    pub critic_opt: &'a mut ModuleOptimizer,
+}
+
+/// Figures of one update (means over minibatches).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateStats {
+    /// Clipped-surrogate loss.
+    pub policy_loss: f32,
+    /// Value loss (normalised units).
+    pub value_loss: f32,
+    /// Approximate KL `(ρ − 1) − ln ρ` against the behaviour policy.
+    pub approx_kl: f32,
+    /// Fraction of samples whose ratio was clipped.
+    pub clip_fraction: f32,
+    /// Seconds spent (values, GAE and the gradient steps).
+    pub learn_s: f64,
+}
+
+/// Rows per critic forward when valuing a rollout (large batches are 3× cheaper per row than one
+/// small batch per step, see the `policy_forward` benchmark).
+const VALUE_BATCH: usize = 1024;
+
+/// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are
+/// the normalised action bounds `(low, high)` of the bound loss; `rng` shuffles the minibatches.
+pub fn update(
+    nets: Networks<'_>,
+    rollout: &Rollout,
+    c: &PpoConfig,
+    value: ValueScale,
+    bounds: (&[f32], &[f32]),
+    device: &Device,
+    rng: &mut ChaCha8Rng,
+) -> UpdateStats {
+    let started = Instant::now();
+    let Networks {
+        actor,
+        critic,
+        actor_opt,
+        critic_opt,
+    } = nets;
+    let (n, t_max, d_obs, d_act) = (rollout.num_envs, rollout.num_steps, rollout.d_obs, rollout.d_act);
+    let total = rollout.len();
+    let (obs, actions) = (&rollout.obs, &rollout.actions);
+
+    // ── Values and bootstrap ──────────────────────────────────────────────────────────────────
+    let inference = Device::default();
+    let critic_inf = critic.valid();
+    let mut values = vec![0.0_f32; total];
+    for start in (0..total).step_by(VALUE_BATCH) {
+        let end = (start + VALUE_BATCH).min(total);
+        let x = tensor2(&obs[start * d_obs..end * d_obs], end - start, d_obs, &inference);
+        for (v, vi) in values[start..end].iter_mut().zip(to_vec(critic_inf.forward(x))) {
+            *v = value.offset + value.scale * vi;
+        }
+    }
+    let mut next_values = vec![0.0_f32; total];
+    next_values[..total - n.min(total)].copy_from_slice(&values[n.min(total)..]);
+    if !rollout.bootstrap_at.is_empty() {
+        let x = tensor2(&rollout.bootstrap_obs, rollout.bootstrap_at.len(), d_obs, &inference);
+        for (&idx, vi) in rollout.bootstrap_at.iter().zip(to_vec(critic_inf.forward(x))) {
+            next_values[idx] = value.offset + value.scale * vi;
+        }
+    }
+
+    // ── GAE ───────────────────────────────────────────────────────────────────────────────────
+    let mut adv = vec![0.0_f32; total];
+    let mut ret = vec![0.0_f32; total];
+    compute_gae(
+        t_max,
+        n,
+        &rollout.rewards,
+        &values,
+        &next_values,
+        &rollout.endings,
+        c.gamma,
+        c.gae_lambda,
+        &mut adv,
+        &mut ret,
+    );
+    let mean = adv.iter().sum::<f32>() / total as f32;
+    let var = adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / total as f32;
+    let inv = 1.0 / (var.sqrt() + 1e-5);
+    let adv_n: Vec<f32> = adv
+        .iter()
+        .map(|a| ((a - mean) * inv).clamp(-c.norm_adv_clip, c.norm_adv_clip))
+        .collect();
+    let v_max = 1.0 / (1.0 - c.gamma);
+    let ret_n: Vec<f32> = ret
+        .iter()
+        .map(|g| (g.clamp(0.0, v_max) - value.offset) / value.scale)
+        .collect();
+
+    // ── Epochs × minibatches ──────────────────────────────────────────────────────────────────
+    let low = tensor1(bounds.0, device);
+    let high = tensor1(bounds.1, device);
+    let mut order: Vec<usize> = (0..total).collect();
+    let (mut pl_sum, mut vl_sum, mut kl_sum, mut cf_sum, mut batches) = (0.0, 0.0, 0.0, 0.0, 0);
+    let mb = c.minibatch_size;
+    let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret) = (
+        Vec::with_capacity(mb * d_obs),
+        Vec::with_capacity(mb * d_act),
+        Vec::new(),
+        Vec::new(),
+        Vec::new(),
+    );
+    for _ in 0..c.update_epochs {
+        for i in (1..total).rev() {
+            let j = rng.random_range(0..=i);
+            order.swap(i, j);
+        }
+        for chunk in order.chunks(mb) {
+            if chunk.len() < mb / 2 {
+                continue;
+            }
+            let m = chunk.len();
+            b_obs.clear();
+            b_act.clear();
+            b_logp.clear();
+            b_adv.clear();
+            b_ret.clear();
+            for &k in chunk {
+                b_obs.extend_from_slice(&obs[k * d_obs..(k + 1) * d_obs]);
+                b_act.extend_from_slice(&actions[k * d_act..(k + 1) * d_act]);
+                b_logp.push(rollout.logp[k]);
+                b_adv.push(adv_n[k]);
+                b_ret.push(ret_n[k]);
+            }
+            let x = tensor2(&b_obs, m, d_obs, device);
+            // Actor.
+            let mu = actor.mean.forward(x.clone());
+            let lp = log_prob(mu.clone(), actor.log_std.val(), tensor2(&b_act, m, d_act, device));
+            let (surrogate, ratio) =
+                clipped_surrogate(lp, tensor1(&b_logp, device), tensor1(&b_adv, device), c.clip_coef);
+            let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
+            let mut grads = GradientsParams::from_grads(loss.backward(), &*actor);
+            clip_global_norm(&*actor, &mut grads, c.max_grad_norm);
+            *actor = actor_opt.step(c.actor_lr, actor.clone(), grads);
+            // Critic.
+            let v = critic.forward(x);
+            let vl = value_loss(v, tensor1(&b_ret, device));
+            let mut grads = GradientsParams::from_grads(vl.backward(), &*critic);
+            clip_global_norm(&*critic, &mut grads, c.max_grad_norm);
+            *critic = critic_opt.step(c.critic_lr, critic.clone(), grads);
+            // Diagnostics.
+            let r = to_vec(ratio.inner());
+            kl_sum += r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32;
+            cf_sum += r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
+            pl_sum += to_vec(surrogate.inner())[0];
+            vl_sum += to_vec(vl.inner())[0];
+            batches += 1;
+        }
+    }
+    let b = batches.max(1) as f32;
+    UpdateStats {
+        policy_loss: pl_sum / b,
+        value_loss: vl_sum / b,
+        approx_kl: kl_sum / b,
+        clip_fraction: cf_sum / b,
+        learn_s: started.elapsed().as_secs_f64(),
+    }
+}
