@@ -5,7 +5,10 @@
 //! - [`reward`]: the imitation reward, the motion-encoding term, clip metrics.
 //! - [`sim`]: the humanoid in Rapier, PD servos, the imitation environment.
 //! - [`ppo`]: the PPO trainer on Burn.
+//! - [`soak`]: the hostile-action soak (random, extreme and non-finite actions, random pushes) of
+//!   every shipped clip's environment.
 pub use kinematics;
 pub use ppo;
 pub use reward;
 pub use sim;
+pub mod soak;
