@@ -15,6 +15,16 @@ struct Counting;
 
 thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    static LIVE_BYTES: Cell<i64> = const { Cell::new(0) };
+    static PEAK_BYTES: Cell<i64> = const { Cell::new(0) };
+}
+
+fn track(delta: i64) {
+    let live = LIVE_BYTES.with(|l| {
+        l.set(l.get() + delta);
+        l.get()
+    });
+    PEAK_BYTES.with(|p| p.set(p.get().max(live)));
 }
 
 // SAFETY: every call forwards to the system allocator unchanged; the counter is a plain thread-local
@@ -22,15 +32,18 @@ thread_local! {
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        track(layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        track(-(layout.size() as i64));
         // SAFETY: same contract as the caller's.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        track(new_size as i64 - layout.size() as i64);
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -38,6 +51,16 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
+
+/// Runs `f` and returns its result with the most bytes it held live at once on this thread (beyond
+/// what was live when it started).
+pub fn peak_live_bytes_during<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let start = LIVE_BYTES.with(Cell::get);
+    PEAK_BYTES.with(|p| p.set(start));
+    let r = f();
+    let peak = PEAK_BYTES.with(Cell::get);
+    (r, (peak - start).max(0) as u64)
+}
 
 fn allocations_during(f: impl FnOnce()) -> u64 {
     let before = ALLOCATIONS.with(Cell::get);

@@ -10,6 +10,8 @@
 //! - `pd_servo`: the simulated humanoid holds, tracks, stays jointed, and falls without exploding.
 //! - `ppo`: the trainer solves a point-reaching task; GAE and losses are unit-tested in the crate.
 //! - `alloc`: the hot paths allocate nothing per step (counting allocator).
+//! - `fuzz`: a mutation fuzzer over every parser a user's file reaches (clips, characters, configs,
+//!   experiment files, checkpoints).
 mod util;
 
 mod alloc;
@@ -18,6 +20,7 @@ mod character;
 mod clips;
 mod env;
 mod fk;
+mod fuzz;
 mod motion;
 mod pd_servo;
 mod ppo;

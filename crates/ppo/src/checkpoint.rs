@@ -246,41 +246,68 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
         });
     }
     let bad = |what: &str, e: String| corrupt(path, format!("{what}: {e}"));
-    let record = |i: usize| {
-        ModuleRecord::from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
-            .map_err(|e| bad("network record", e.to_string()))
+    // Burn's decoders panic on some malformed records (found by `tests/fuzz.rs`), so they run
+    // under `catch_unwind`; nothing in the trainer changes until every part has decoded.
+    let decoded = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let record = |i: usize| {
+            ModuleRecord::from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
+                .map_err(|e| bad("network record", e.to_string()))
+        };
+        let actor = trainer
+            .actor
+            .clone()
+            .try_load_record(record(0)?)
+            .map_err(|e| bad("actor", e.to_string()))?;
+        let critic = trainer
+            .critic
+            .clone()
+            .try_load_record(record(1)?)
+            .map_err(|e| bad("critic", e.to_string()))?;
+        let opt = |o: burn::optim::ModuleOptimizer, i: usize| {
+            o.from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
+                .map_err(|e| bad("optimiser", e.to_string()))
+        };
+        Ok::<_, CheckpointError>((
+            actor,
+            critic,
+            opt(trainer.actor_opt.clone(), 2)?,
+            opt(trainer.critic_opt.clone(), 3)?,
+        ))
+    }));
+    let (actor, critic, actor_opt, critic_opt) = match decoded {
+        Ok(parts) => parts?,
+        Err(panic) => {
+            let why = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_default();
+            return Err(corrupt(
+                path,
+                format!("a network or optimiser record is malformed: {why}"),
+            ));
+        }
     };
-    trainer.actor = trainer
-        .actor
-        .clone()
-        .try_load_record(record(0)?)
-        .map_err(|e| bad("actor", e.to_string()))?;
-    trainer.critic = trainer
-        .critic
-        .clone()
-        .try_load_record(record(1)?)
-        .map_err(|e| bad("critic", e.to_string()))?;
-    let opt = |o: burn::optim::ModuleOptimizer, i: usize| {
-        o.from_bytes(Bytes::from_bytes_vec(sections[i].clone()))
-            .map_err(|e| bad("optimiser", e.to_string()))
-    };
-    trainer.actor_opt = opt(trainer.actor_opt.clone(), 2)?;
-    trainer.critic_opt = opt(trainer.critic_opt.clone(), 3)?;
-    trainer.normalizer = header.normalizer.clone();
-    trainer.samples = header.samples;
-    trainer.iteration = header.iteration;
+    header.normalizer.check(dims.0).map_err(|e| bad("normalizer", e))?;
     let pos = |s: &str| s.parse::<u128>().map_err(|e| bad("rng position", e.to_string()));
-    trainer.rng.set_word_pos(pos(&header.rng_word_pos)?);
+    let rng_pos = pos(&header.rng_word_pos)?;
     let env_pos = header
         .env_rng_word_pos
         .iter()
         .map(|s| pos(s))
         .collect::<Result<Vec<_>, _>>()?;
-    trainer.envs.set_rng_positions(&env_pos);
-    if let Some(p) = &header.shuffle_rng_word_pos {
-        trainer.shuffle_rng.set_word_pos(pos(p)?);
+    let expected = trainer.envs.rng_positions().len();
+    if env_pos.len() != expected {
+        return Err(CheckpointError::Mismatch {
+            path: path.to_owned(),
+            reason: format!(
+                "{} environment RNG positions, this run's environments have {expected}",
+                env_pos.len()
+            ),
+        });
     }
-    trainer.pending = match sections.get(4) {
+    let shuffle_pos = header.shuffle_rng_word_pos.as_deref().map(pos).transpose()?;
+    let pending = match sections.get(4) {
         Some(bytes) => {
             let r = crate::rollout::Rollout::from_bytes(bytes).map_err(|e| corrupt(path, e))?;
             if (r.num_envs, r.num_steps, r.d_obs, r.d_act)
@@ -301,5 +328,18 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
         }
         None => None,
     };
+    trainer.actor = actor;
+    trainer.critic = critic;
+    trainer.actor_opt = actor_opt;
+    trainer.critic_opt = critic_opt;
+    trainer.normalizer = header.normalizer.clone();
+    trainer.samples = header.samples;
+    trainer.iteration = header.iteration;
+    trainer.rng.set_word_pos(rng_pos);
+    trainer.envs.set_rng_positions(&env_pos);
+    if let Some(p) = shuffle_pos {
+        trainer.shuffle_rng.set_word_pos(p);
+    }
+    trainer.pending = pending;
     Ok(header)
 }

@@ -32,6 +32,41 @@ impl Normalizer {
         }
     }
 
+    /// Checks that the statistics fit `dim` observation values and are usable numbers (for a
+    /// normaliser read from a file); the message says what is wrong.
+    pub fn check(&self, dim: usize) -> Result<(), String> {
+        if self.mean.len() != dim || self.m2.len() != dim {
+            return Err(format!(
+                "statistics of {} and {} values, observations have {dim}",
+                self.mean.len(),
+                self.m2.len()
+            ));
+        }
+        if !(self.count.is_finite() && self.count >= 0.0) {
+            return Err(format!("sample count {}, expected a non-negative number", self.count));
+        }
+        if let Some(i) = (0..dim).find(|&i| !(self.mean[i].is_finite() && self.m2[i].is_finite() && self.m2[i] >= 0.0))
+        {
+            return Err(format!(
+                "dimension {i}: mean {} and sum of squares {}, expected finite numbers (the latter ≥ 0)",
+                self.mean[i], self.m2[i]
+            ));
+        }
+        if !(self.std_floor.is_finite() && self.std_floor > 0.0) {
+            return Err(format!("std_floor {}, expected a positive number", self.std_floor));
+        }
+        if let Some(f) = self
+            .fixed
+            .iter()
+            .find(|f| f.0 >= dim || !(f.1.is_finite() && f.2.is_finite()))
+        {
+            return Err(format!(
+                "fixed transform {f:?}: expected an index below {dim} and finite offset and scale"
+            ));
+        }
+        Ok(())
+    }
+
     /// Samples seen so far.
     #[must_use]
     pub fn count(&self) -> u64 {

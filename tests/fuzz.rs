@@ -1,0 +1,411 @@
+//! Invariant: no parser a user's file reaches panics, hangs or blows up its allocations, whatever the
+//! bytes: clip files (parse, build the clip, check it), character and controller files, run configs
+//! (TOML and JSON, then validated), experiment files, and checkpoints (header, sections and the
+//! pending rollout, with the whole-file checksum recomputed after mutating so the parser goes past
+//! it).
+//!
+//! Crash inputs found so far live in `tests/fuzz-regressions/` (named after their target) and are
+//! replayed before each target's run: burn's optimiser decoder panicked on two mutated checkpoints
+//! ("Optimizer record tensors should carry a parameter id"); `checkpoint::restore` now turns that
+//! into an error.
+//!
+//! A stable-toolchain mutation fuzzer (no `cargo fuzz`: it needs a nightly build of the whole stack
+//! with sanitizers): each execution stacks 1–8 mutations (bit flips, interesting bytes and tokens
+//! such as `NaN`, `1e309`, `-0`, `[]`, deletions, duplications, splices from another seed, numbers
+//! swapped for extreme ones) onto a seed of the shipped corpus. A panic is caught, its input written
+//! to `target/fuzz-crashes/`, and the test fails listing them; an execution over 2 s counts as a hang;
+//! peak live heap above 32 MiB + 256 × the input size as a blow-up (the counting allocator of
+//! `tests/alloc.rs`).
+//!
+//! CI runs `MIMIC_FUZZ_EXECS` (default 2,000) executions per target; the long runs are
+//! `MIMIC_FUZZ_EXECS=1000000 cargo test --release --test tests -- fuzz:: --nocapture --test-threads 1`.
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::alloc::peak_live_bytes_during;
+use crate::util::{motion, shared};
+
+const TOKENS: &[&[u8]] = &[
+    b"NaN",
+    b"nan",
+    b"inf",
+    b"-inf",
+    b"1e309",
+    b"-1e309",
+    b"1e-400",
+    b"-0",
+    b"0",
+    b"-1",
+    b"1e308",
+    b"18446744073709551616",
+    b"9223372036854775807",
+    b"-9223372036854775808",
+    b"4294967296",
+    b"null",
+    b"true",
+    b"false",
+    b"[]",
+    b"{}",
+    b"[[",
+    b"]]",
+    b"\"\"",
+    b"\"wrap\"",
+    b"\"none\"",
+    b",",
+    b":",
+    b"=",
+    b"\n[motion]\n",
+    b"\n[sim]\n",
+    b"\n[arms.x]\n",
+    b"\"Frames\"",
+    b"\"Loop\"",
+    b"1e-17",
+    b"0.0333",
+    b"\\u0000",
+    b"\xff\xfe",
+    b"\x00",
+];
+
+fn mutate(rng: &mut ChaCha8Rng, seed: &[u8], corpus: &[Vec<u8>]) -> Vec<u8> {
+    let mut d = seed.to_vec();
+    for _ in 0..rng.random_range(1..=8) {
+        let len = d.len();
+        let at = if len == 0 { 0 } else { rng.random_range(0..len) };
+        match rng.random_range(0..9) {
+            0 if len > 0 => d[at] ^= 1 << rng.random_range(0..8),
+            1 if len > 0 => d[at] = b"0123456789-.e[]{},\": \n\x00\xff"[rng.random_range(0..24)],
+            2 => {
+                let t = TOKENS[rng.random_range(0..TOKENS.len())];
+                d.splice(at..at, t.iter().copied());
+            }
+            3 if len > 0 => {
+                let end = (at + rng.random_range(1..64)).min(len);
+                d.drain(at..end);
+            }
+            4 if len > 0 => {
+                let end = (at + rng.random_range(1..256)).min(len);
+                let chunk = d[at..end].to_vec();
+                let to = rng.random_range(0..=d.len());
+                d.splice(to..to, chunk);
+            }
+            5 => {
+                let other = &corpus[rng.random_range(0..corpus.len())];
+                if !other.is_empty() {
+                    let from = rng.random_range(0..other.len());
+                    let end = (from + rng.random_range(1..512)).min(other.len());
+                    let cut = rng.random_range(at..=len);
+                    d.splice(at..cut, other[from..end].iter().copied());
+                }
+            }
+            6 => {
+                // A number swapped for an extreme one.
+                if let Some(start) = (at..len).find(|&i| d[i].is_ascii_digit()) {
+                    let end = (start..len)
+                        .find(|&i| !(d[i].is_ascii_digit() || b".eE-+".contains(&d[i])))
+                        .unwrap_or(len);
+                    let t = TOKENS[rng.random_range(0..12)];
+                    d.splice(start..end, t.iter().copied());
+                }
+            }
+            7 => d.truncate(at),
+            _ if len > 0 => {
+                // A run of one byte (deep nesting, long numbers).
+                let b = b"[{0 9\""[rng.random_range(0..6)];
+                let n = rng.random_range(1..2000);
+                d.splice(at..at, std::iter::repeat_n(b, n));
+            }
+            _ => {}
+        }
+    }
+    d
+}
+
+/// Runs `target` on `execs` mutated inputs; returns the failures (panics, hangs, blow-ups).
+/// `target` returns whether the input was accepted all the way (parsed, built, validated), so the
+/// report can say how deep the mutations reach.
+fn fuzz(name: &str, corpus: &[Vec<u8>], execs: u64, target: &dyn Fn(&[u8]) -> bool) -> Vec<String> {
+    assert!(!corpus.is_empty(), "{name}: empty corpus");
+    // The seeds themselves must pass.
+    for s in corpus {
+        assert!(target(s), "{name}: a seed of the corpus is rejected");
+    }
+    // Every crash found so far is replayed first (`tests/fuzz-regressions/NAME-*`): rejected, no panic.
+    let regressions = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
+    let mut replayed = 0;
+    for entry in std::fs::read_dir(&regressions).into_iter().flatten().flatten() {
+        if entry.file_name().to_string_lossy().starts_with(&format!("{name}-")) {
+            let input = read(&entry.path());
+            let ok = catch_unwind(AssertUnwindSafe(|| target(&input)));
+            assert!(
+                matches!(ok, Ok(false)),
+                "{}: a recorded crash input must be rejected without a panic",
+                entry.path().display()
+            );
+            replayed += 1;
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(0xf022 ^ name.len() as u64);
+    let crashes = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/fuzz-crashes");
+    let mut failures = Vec::new();
+    let started = Instant::now();
+    let (mut slowest, mut max_peak, mut accepted) = (Duration::ZERO, 0_u64, 0_u64);
+    for i in 0..execs {
+        let pick = rng.random_range(0..corpus.len());
+        let input = mutate(&mut rng, &corpus[pick], corpus);
+        let t = Instant::now();
+        let (result, peak) = peak_live_bytes_during(|| catch_unwind(AssertUnwindSafe(|| target(&input))));
+        let took = t.elapsed();
+        slowest = slowest.max(took);
+        max_peak = max_peak.max(peak);
+        accepted += u64::from(matches!(result, Ok(true)));
+        let problem = if let Err(e) = result {
+            let msg = e
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| (*s).to_owned()))
+                .unwrap_or_default();
+            Some(format!("panic: {msg}"))
+        } else if took > Duration::from_secs(2) {
+            Some(format!("hang: {took:?}"))
+        } else if peak > (32 << 20) + 256 * input.len() as u64 {
+            Some(format!(
+                "allocation blow-up: {peak} bytes live for a {}-byte input",
+                input.len()
+            ))
+        } else {
+            None
+        };
+        if let Some(p) = problem {
+            let _ = std::fs::create_dir_all(&crashes);
+            let file = crashes.join(format!("{name}-{i}"));
+            let _ = std::fs::write(&file, &input);
+            failures.push(format!("{name} execution {i}: {p} (input in {})", file.display()));
+            if failures.len() >= 5 {
+                break;
+            }
+        }
+    }
+    eprintln!(
+        "fuzz {name}: {replayed} recorded crashes replayed; {execs} executions ({accepted} accepted all the way) in {:.1} s, slowest {:.1} ms, peak live heap {:.1} MiB, {} failures",
+        started.elapsed().as_secs_f64(),
+        slowest.as_secs_f64() * 1e3,
+        max_peak as f64 / f64::from(1 << 20),
+        failures.len()
+    );
+    failures
+}
+
+fn execs() -> u64 {
+    std::env::var("MIMIC_FUZZ_EXECS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(2000)
+}
+
+fn read(p: &Path) -> Vec<u8> {
+    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mimic-fuzz-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn report(failures: Vec<String>) {
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn fuzz_clip_files() {
+    let skeleton = kinematics::humanoid3d();
+    // Short clips keep executions fast; the long ones join as splice material.
+    let corpus: Vec<Vec<u8>> = ["walk", "jump", "spinkick", "backflip", "roll"]
+        .iter()
+        .map(|n| read(&motion(n)))
+        .collect();
+    let path = Path::new("fuzz.txt");
+    report(fuzz("clip", &corpus, execs(), &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        let Ok(file) = kinematics::ClipFile::parse(&text, path, &skeleton) else {
+            return false;
+        };
+        let clip = kinematics::Clip::from_file(&file, &skeleton, kinematics::ClipOptions::default());
+        let mut pose = kinematics::Pose::identity(skeleton.num_joints());
+        let mut velocity = kinematics::PoseVelocity::zero(skeleton.num_joints());
+        clip.sample(clip.duration_s() * 0.37, &skeleton, &mut pose, &mut velocity);
+        let _ = kinematics::check_clip(&file, &skeleton);
+        true
+    }));
+}
+
+#[test]
+fn fuzz_character_and_controller_files() {
+    let character = shared("deepmimic_config/humanoid3d.txt");
+    let controller = shared("deepmimic_config/humanoid3d_ctrl.txt");
+    let corpus = vec![read(&character), read(&controller)];
+    let dir = scratch("character");
+    let (c_path, k_path) = (dir.join("character.txt"), dir.join("ctrl.txt"));
+    report(fuzz("character", &corpus, execs(), &|bytes| {
+        // The mutated bytes stand in for the character file and, in turn, for the controller.
+        std::fs::write(&c_path, bytes).unwrap();
+        let as_character = kinematics::load_character(&kinematics::CharacterFiles {
+            character: &c_path,
+            controller: Some(&controller),
+            fall_contact_bodies: None,
+        });
+        std::fs::write(&k_path, bytes).unwrap();
+        let as_controller = kinematics::load_character(&kinematics::CharacterFiles {
+            character: &character,
+            controller: Some(&k_path),
+            fall_contact_bodies: Some(&[1, 2]),
+        });
+        as_character.is_ok() || as_controller.is_ok()
+    }));
+}
+
+fn config_corpus() -> Vec<Vec<u8>> {
+    let full = ppo::PpoConfig {
+        motion: reward::MotionEncodingConfig::default().with_enabled(true),
+        ..ppo::PpoConfig::default()
+    };
+    vec![
+        toml::to_string(&full).unwrap().into_bytes(),
+        serde_json::to_vec_pretty(&full).unwrap(),
+        b"clip = \"walk\"\nseed = 3\noverlap = true\n[motion]\nweight = 0.1\nkeypoints = { named = [\"right_wrist\"] }\n[sim]\nsim_hz = 240\n".to_vec(),
+        read(&PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-motion/walk/baseline/seed-1/config.json")),
+    ]
+}
+
+#[test]
+fn fuzz_run_configs_in_toml_and_json() {
+    report(fuzz("config", &config_corpus(), execs(), &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        let from_toml = toml::from_str::<ppo::PpoConfig>(&text).is_ok_and(|c| c.validate().is_ok());
+        let from_json = serde_json::from_str::<ppo::PpoConfig>(&text).is_ok_and(|c| c.validate().is_ok());
+        from_toml || from_json
+    }));
+}
+
+#[test]
+fn fuzz_experiment_files() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let corpus = vec![
+        read(&root.join("docs/experiments/walk-motion/experiment.toml")),
+        read(&root.join("docs/experiments/walk-overlap/experiment.toml")),
+        b"name = \"x\"\nclips = [\"walk\", \"run\"]\nseeds = [1, 2]\nsamples = 1000\n[base]\nnum_envs = 2\n[arms.a]\n[arms.b.motion]\nenabled = true\nweight = 0.5\n".to_vec(),
+    ];
+    let dir = scratch("experiment");
+    report(fuzz("experiment", &corpus, execs(), &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        toml::from_str::<ppo::experiment::ExperimentFile>(&text)
+            .is_ok_and(|file| ppo::experiment::Experiment::resolve(file, &dir).is_ok())
+    }));
+}
+
+fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325_u64;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// A checkpoint's parts: the JSON header and the payload.
+fn split_checkpoint(file: &[u8]) -> (Vec<u8>, Vec<u8>) {
+    let magic = b"MIMIC-CHECKPOINT 2\n".len();
+    let hlen = u64::from_le_bytes(file[magic..magic + 8].try_into().unwrap()) as usize;
+    let header = file[magic + 8..magic + 8 + hlen].to_vec();
+    let payload = file[magic + 8 + hlen..file.len() - 8].to_vec();
+    (header, payload)
+}
+
+/// A checkpoint file from a header and a payload: when the header is still JSON, its payload
+/// checksum is set to the payload's and its last section absorbs any change of the payload's length;
+/// then the length prefix and the whole-file trailer are recomputed. So a mutation reaches the
+/// parsers behind both checksums (the record and rollout decoders included).
+fn assemble_checkpoint(header: &[u8], payload: &[u8]) -> Vec<u8> {
+    let header = match serde_json::from_slice::<serde_json::Value>(header) {
+        Ok(mut v) if v.get("checksum").is_some() => {
+            v["checksum"] = serde_json::Value::from(fnv1a(payload));
+            if let Some(sections) = v.get_mut("sections").and_then(|s| s.as_array_mut())
+                && let Some(lens) = sections
+                    .iter()
+                    .map(serde_json::Value::as_u64)
+                    .collect::<Option<Vec<u64>>>()
+                && let Some(head) = lens.split_last().map(|(_, h)| h.iter().sum::<u64>())
+                && head <= payload.len() as u64
+            {
+                let last = sections.len() - 1;
+                sections[last] = serde_json::Value::from(payload.len() as u64 - head);
+            }
+            serde_json::to_vec(&v).unwrap()
+        }
+        _ => header.to_vec(),
+    };
+    let mut out = b"MIMIC-CHECKPOINT 2\n".to_vec();
+    out.extend_from_slice(&(header.len() as u64).to_le_bytes());
+    out.extend_from_slice(&header);
+    out.extend_from_slice(payload);
+    let whole = fnv1a(&out);
+    out.extend_from_slice(&whole.to_le_bytes());
+    out
+}
+
+#[test]
+fn fuzz_checkpoints_past_their_checksums() {
+    use crate::ppo::{PointEnv, point_config};
+    let config = ppo::PpoConfig {
+        num_envs: 2,
+        num_steps: 8,
+        minibatch_size: 8,
+        hidden: vec![4],
+        overlap: true,
+        ..point_config()
+    };
+    let dir = scratch("checkpoint");
+    let mut t = ppo::train::Trainer::new(config.clone(), PointEnv::new(2, 1));
+    t.iteration().unwrap();
+    let file = dir.join("seed.mimic");
+    ppo::checkpoint::save(&t, &file).unwrap();
+    let with_pending = split_checkpoint(&read(&file));
+    t.pending = None;
+    ppo::checkpoint::save(&t, &file).unwrap();
+    let without = split_checkpoint(&read(&file));
+    let parts = [with_pending, without];
+    // An input is a tag byte and the mutated part: tag / 2 picks the seed checkpoint, tag % 2 whether
+    // the bytes are its header (0) or its payload (1); the other part stays the seed's.
+    let mut corpus = Vec::new();
+    for (i, (header, payload)) in parts.iter().enumerate() {
+        corpus.push([vec![2 * i as u8], header.clone()].concat());
+        corpus.push([vec![2 * i as u8 + 1], payload.clone()].concat());
+    }
+    let target = dir.join("fuzz.mimic");
+    let mut trainer = ppo::train::Trainer::new(config, PointEnv::new(2, 1));
+    let trainer = std::sync::Mutex::new(&mut trainer);
+    report(fuzz("checkpoint", &corpus, execs(), &|input| {
+        let Some((&tag, bytes)) = input.split_first() else {
+            return false;
+        };
+        let (header, payload) = &parts[usize::from(tag / 2) % 2];
+        let file = if tag % 2 == 0 {
+            assemble_checkpoint(bytes, payload)
+        } else {
+            assemble_checkpoint(header, bytes)
+        };
+        std::fs::write(&target, &file).unwrap();
+        let mut guard = trainer.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let r = ppo::checkpoint::restore(&mut guard, &target);
+        if std::env::var("MIMIC_FUZZ_DEBUG").is_ok()
+            && let Err(e) = &r
+        {
+            eprintln!("{e}");
+        }
+        r.is_ok()
+    }));
+}
