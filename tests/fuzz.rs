@@ -321,15 +321,6 @@ fn fuzz_experiment_files() {
     }));
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325_u64;
-    for &b in bytes {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
-
 /// A checkpoint's parts: the JSON header and the payload.
 fn split_checkpoint(file: &[u8]) -> (Vec<u8>, Vec<u8>) {
     let magic = b"MIMIC-CHECKPOINT 2\n".len();
@@ -346,7 +337,7 @@ fn split_checkpoint(file: &[u8]) -> (Vec<u8>, Vec<u8>) {
 fn assemble_checkpoint(header: &[u8], payload: &[u8]) -> Vec<u8> {
     let header = match serde_json::from_slice::<serde_json::Value>(header) {
         Ok(mut v) if v.get("checksum").is_some() => {
-            v["checksum"] = serde_json::Value::from(fnv1a(payload));
+            v["checksum"] = serde_json::Value::from(ppo::checkpoint::fnv1a(payload));
             if let Some(sections) = v.get_mut("sections").and_then(|s| s.as_array_mut())
                 && let Some(lens) = sections
                     .iter()
@@ -366,7 +357,7 @@ fn assemble_checkpoint(header: &[u8], payload: &[u8]) -> Vec<u8> {
     out.extend_from_slice(&(header.len() as u64).to_le_bytes());
     out.extend_from_slice(&header);
     out.extend_from_slice(payload);
-    let whole = fnv1a(&out);
+    let whole = ppo::checkpoint::fnv1a(&out);
     out.extend_from_slice(&whole.to_le_bytes());
     out
 }

@@ -84,7 +84,10 @@ pub struct Header {
     pub checksum: u64,
 }
 
-fn fnv1a(bytes: &[u8]) -> u64 {
+/// FNV-1a 64 of `bytes`: the checksum of the payload (in the header) and of the whole file (the
+/// trailer).
+#[must_use]
+pub fn fnv1a(bytes: &[u8]) -> u64 {
     let mut h = 0xcbf2_9ce4_8422_2325_u64;
     for &b in bytes {
         h ^= u64::from(b);

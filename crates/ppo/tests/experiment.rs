@@ -5,11 +5,13 @@
 //! A tiny experiment on the real walk environment (2 arms × 2 seeds, 16k samples each, small
 //! networks) through the real binary, killed with SIGKILL once both seed-1 runs have checkpointed.
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 use ppo::metrics::MetricsTable;
 use ppo::report::Metric;
+
+mod common;
+use common::{deterministic_columns, ppo, temp_dir};
 
 const EXPERIMENT: &str = r#"
 name = "tiny"
@@ -33,32 +35,8 @@ normalizer_samples = 2000
 motion = true
 "#;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mimic-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn ppo(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ppo"));
-    c.args(args);
-    c
-}
-
 fn run_dir(dir: &Path, arm: &str, seed: u64) -> PathBuf {
     dir.join("walk").join(arm).join(format!("seed-{seed}"))
-}
-
-/// The metrics without the columns that measure time (they differ between any two processes).
-fn deterministic_columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let t = MetricsTable::read(path).unwrap();
-    let timing = ["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
-    let keep: Vec<usize> = (0..t.columns.len())
-        .filter(|&i| !timing.contains(&t.columns[i].as_str()))
-        .collect();
-    let rows = t.rows.iter().map(|r| keep.iter().map(|&i| r[i]).collect()).collect();
-    (keep.iter().map(|&i| t.columns[i].clone()).collect(), rows)
 }
 
 #[test]

@@ -8,12 +8,14 @@
 //! `MIMIC_KILL_SOAK_KILLS=200 cargo test --release -p ppo --test kill_soak -- --nocapture`.
 //! The run is the real walk environment through the real binary, with overlap on (so the pending
 //! rollout travels in every checkpoint) and a checkpoint after every iteration.
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use ppo::metrics::MetricsTable;
 use rand::{RngExt, SeedableRng};
+
+mod common;
+use common::{deterministic_columns, temp_dir};
 
 const CONFIG: &str = r#"
 clip = "walk"
@@ -32,29 +34,18 @@ checkpoint_every = 1
 normalizer_samples = 4000
 "#;
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("mimic-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn ppo(args: &[&str]) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_ppo"));
-    c.args(args).stderr(std::process::Stdio::null());
+fn ppo(args: &[&str]) -> std::process::Command {
+    let mut c = common::ppo(args);
+    c.stderr(std::process::Stdio::null());
     c
 }
 
-/// The metrics without the columns that measure time (they differ between any two processes).
-fn deterministic_columns(path: &Path) -> Vec<Vec<u64>> {
-    let t = MetricsTable::read(path).unwrap();
-    let timing = ["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
-    let keep: Vec<usize> = (0..t.columns.len())
-        .filter(|&i| !timing.contains(&t.columns[i].as_str()))
-        .collect();
-    t.rows
+/// The deterministic metrics as bits (empty test columns are NaN, which `==` would not match).
+fn metric_bits(path: &Path) -> Vec<Vec<u64>> {
+    deterministic_columns(path)
+        .1
         .iter()
-        .map(|r| keep.iter().map(|&i| r[i].to_bits()).collect())
+        .map(|r| r.iter().map(|x| x.to_bits()).collect())
         .collect()
 }
 
@@ -162,7 +153,7 @@ fn a_run_killed_twenty_times_even_while_checkpointing_ends_as_if_never_killed() 
     );
 
     let (a, b) = (straight.join("metrics.csv"), killed.join("metrics.csv"));
-    let (rows_a, rows_b) = (deterministic_columns(&a), deterministic_columns(&b));
+    let (rows_a, rows_b) = (metric_bits(&a), metric_bits(&b));
     let iters: Vec<f64> = MetricsTable::read(&b).unwrap().rows.iter().map(|r| r[0]).collect();
     assert_eq!(
         iters,
