@@ -257,6 +257,69 @@ fn fuzz_clip_files() {
     }));
 }
 
+/// A BVH file cut to its hierarchy and first `frames` frames.
+fn bvh_excerpt(text: &str, frames: usize) -> Vec<u8> {
+    let motion = text.find("MOTION").expect("a BVH file");
+    let mut out = text[..motion].to_owned();
+    let body: Vec<&str> = text[motion..].lines().collect();
+    out.push_str(&format!("MOTION\nFrames: {frames}\n{}\n", body[2]));
+    for line in body.iter().skip(3).take(frames) {
+        out.push_str(line);
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
+/// BVH files: parse, map the joints, retarget (rest pose at frame 0), write the clip, read it back
+/// and check it. Seeds: both CMU walks cut to 12 frames, and the shipped walk written as BVH.
+#[test]
+fn fuzz_bvh_files() {
+    let skeleton = kinematics::humanoid3d();
+    let mut corpus: Vec<Vec<u8>> = ["cmu_12_01_walk.bvh", "cmu_02_01_walk.bvh"]
+        .iter()
+        .map(|n| {
+            bvh_excerpt(
+                &String::from_utf8(read(&crate::util::shared(&format!("mocap/{n}")))).unwrap(),
+                12,
+            )
+        })
+        .collect();
+    let walk = kinematics::ClipFile::read(&motion("walk"), &skeleton).unwrap();
+    let poses: Vec<kinematics::Pose> = walk
+        .frames
+        .iter()
+        .take(12)
+        .map(|f| {
+            let mut p = kinematics::Pose::identity(skeleton.num_joints());
+            p.read_deepmimic(&skeleton, &f[1..]);
+            p
+        })
+        .collect();
+    corpus.push(kinematics::bvh::humanoid3d_to_bvh(&poses, 1.0 / 30.0, &skeleton).into_bytes());
+    let path = Path::new("fuzz.bvh");
+    report(fuzz("bvh", &corpus, execs(), SMALL_HEAP, &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        let Ok(bvh) = kinematics::bvh::Bvh::parse(&text, path) else {
+            return false;
+        };
+        let Ok(map) = kinematics::bvh::JointMap::detect(&bvh) else {
+            return false;
+        };
+        let options = kinematics::bvh::RetargetOptions {
+            rest_frame: Some(0),
+            ..kinematics::bvh::RetargetOptions::default()
+        };
+        let Ok(r) = kinematics::bvh::retarget(&bvh, &map, &skeleton, &options) else {
+            return false;
+        };
+        // What the importer writes must read back: a clip it cannot is a bug, not a rejection.
+        let file = kinematics::ClipFile::parse(&r.clip.to_text(), Path::new("fuzz.txt"), &skeleton)
+            .unwrap_or_else(|e| panic!("the retargeted clip does not read back: {e}"));
+        let _ = kinematics::check_clip(&file, &skeleton);
+        true
+    }));
+}
+
 #[test]
 fn fuzz_character_and_controller_files() {
     let character = shared("deepmimic_config/humanoid3d.txt");

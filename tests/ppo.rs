@@ -859,3 +859,130 @@ fn resuming_with_a_flag_that_would_change_the_run_is_an_error_naming_it() {
     // Without --resume the same flags configure a new run.
     parse(&["ppo", "--seed", "3", "--motion"]).check_resume_flags().unwrap();
 }
+
+/// With `proximal_clip` the ratio is taken against the policy before the update, so an update of a
+/// single minibatch step measures its ratio at exactly that policy: KL 0, nothing clipped, even
+/// though the data come from the policy one update older. The behaviour weights `π_prox/π_behaviour`
+/// average about 1 (their expectation under the behaviour policy is exactly 1). Negative control:
+/// without it the same step sees the lag (KL well above 0).
+#[test]
+fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_the_lagged_one() {
+    let one_step = |proximal_clip: bool| PpoConfig {
+        update_epochs: 1,
+        minibatch_size: 128,
+        proximal_clip,
+        ..overlapped()
+    };
+    let kls = |config: PpoConfig| -> Vec<(f32, f32)> {
+        let mut t = ppo::train::Trainer::new(config, PointEnv::new(4, 9));
+        (0..5)
+            .map(|_| {
+                let s = t.iteration().unwrap().0;
+                (s.approx_kl, s.clip_fraction)
+            })
+            .collect()
+    };
+    let decoupled = kls(one_step(true));
+    let lagged = kls(one_step(false));
+    eprintln!("(KL, clip fraction) per iteration: decoupled {decoupled:?}, lagged {lagged:?}");
+    for (i, (&(kl_d, cf_d), &(kl_l, _))) in decoupled.iter().zip(&lagged).enumerate().skip(1) {
+        assert!(
+            kl_d < 1e-7 && cf_d == 0.0,
+            "iteration {}: KL {kl_d}, clipped {cf_d}",
+            i + 1
+        );
+        assert!(kl_l > 1e-5, "iteration {}: the lag was not visible (KL {kl_l})", i + 1);
+    }
+    // The first iteration has no lag either way.
+    assert!(decoupled[0].0 < 1e-6 && lagged[0].0 < 1e-6);
+
+    // The weights, seen through the update itself.
+    let mut t = ppo::train::Trainer::new(one_step(true), PointEnv::new(4, 9));
+    t.iteration().unwrap();
+    t.iteration().unwrap();
+    let rollout = t.pending.take().unwrap(); // collected by the policy one update older than t's
+    let bounds = t.envs.action_bounds();
+    let config = t.config.clone();
+    let mut shuffle = t.shuffle_rng.clone();
+    let u = ppo::learn::update(
+        ppo::learn::Networks {
+            actor: &mut t.actor,
+            critic: &mut t.critic,
+            actor_opt: &mut t.actor_opt,
+            critic_opt: &mut t.critic_opt,
+        },
+        &rollout,
+        &config,
+        t.value,
+        (&bounds.0, &bounds.1),
+        &t.device,
+        &mut shuffle,
+    );
+    eprintln!(
+        "behaviour weights: mean {:.3}, truncated {:.2}",
+        u.behaviour_ratio, u.behaviour_truncated
+    );
+    assert!(
+        (u.behaviour_ratio - 1.0).abs() < 0.25,
+        "mean weight {}",
+        u.behaviour_ratio
+    );
+    assert!(
+        u.behaviour_truncated > 0.05 && u.behaviour_truncated < 0.95,
+        "the lag moved some samples' probability up and some down ({})",
+        u.behaviour_truncated
+    );
+}
+
+/// `--preset deepmimic` carries the numbers of DeepMimic's own agent and training files (read from
+/// `../shared`, not copied); flags override it, and it cannot be mixed with `--config`.
+#[test]
+fn the_deepmimic_preset_carries_the_numbers_of_deepmimics_agent_file() {
+    use clap::Parser;
+    let agent: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(crate::util::shared("deepmimic_config/ct_agent_humanoid_ppo.txt")).unwrap(),
+    )
+    .unwrap();
+    let args = std::fs::read_to_string(crate::util::shared("deepmimic_config/train_humanoid3d_walk_args.txt")).unwrap();
+    let arg = |name: &str| -> f64 {
+        let line = args.lines().find(|l| l.starts_with(name)).unwrap();
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    };
+    let num = |key: &str| agent[key].as_f64().unwrap_or_else(|| panic!("{key}"));
+    let cli = ppo::cli::Cli::try_parse_from(["ppo", "--preset", "deepmimic"]).unwrap();
+    let c = cli.resolve().unwrap();
+    c.validate().unwrap();
+    assert_eq!(agent["ActorNet"], "fc_2layers_1024units");
+    assert_eq!(agent["CriticNet"], "fc_2layers_1024units");
+    assert_eq!(c.hidden, [1024, 512]);
+    assert_eq!((c.num_envs * c.num_steps) as f64, num("BatchSize"));
+    assert_eq!(c.minibatch_size as f64, num("MiniBatchSize"));
+    assert_eq!(c.update_epochs as f64, num("Epochs"));
+    assert_eq!(c.actor_lr, num("ActorStepsize"));
+    assert_eq!(c.critic_lr, num("CriticStepsize"));
+    assert_eq!(num("ActorMomentum"), num("CriticMomentum"));
+    assert_eq!(
+        c.optimizer,
+        ppo::config::OptimizerConfig::Sgd {
+            momentum: num("ActorMomentum")
+        }
+    );
+    assert_eq!(c.gamma, num("Discount") as f32);
+    assert_eq!(c.gae_lambda, num("TDLambda") as f32);
+    assert_eq!(c.clip_coef, num("RatioClip") as f32);
+    assert_eq!(c.norm_adv_clip, num("NormAdvClip") as f32);
+    assert_eq!(c.normalizer_samples as f64, num("NormalizerSamples"));
+    assert_eq!(c.action_std, agent["ExpParamsBeg"]["Noise"].as_f64().unwrap() as f32);
+    assert_eq!(c.action_std, agent["ExpParamsEnd"]["Noise"].as_f64().unwrap() as f32);
+    assert!(c.curriculum && c.curriculum_samples as f64 == arg("--anneal_samples"));
+    assert_eq!((c.max_grad_norm, c.learn_log_std, c.overlap), (0.0, false, false));
+    assert_eq!(c.sim.control_hz, 30.0);
+    // Negative control: mimic's defaults are not DeepMimic's (Adam, other step sizes).
+    let d = PpoConfig::default();
+    assert!(d.actor_lr != c.actor_lr && d.critic_lr != c.critic_lr && d.optimizer != c.optimizer);
+    // Flags override the preset; a config file cannot be combined with it.
+    let cli = ppo::cli::Cli::try_parse_from(["ppo", "--preset", "deepmimic", "--actor-lr", "5e-5"]).unwrap();
+    let c = cli.resolve().unwrap();
+    assert_eq!((c.actor_lr, c.critic_lr), (5e-5, 0.01));
+    assert!(ppo::cli::Cli::try_parse_from(["ppo", "--preset", "deepmimic", "--config", "x.toml"]).is_err());
+}

@@ -195,6 +195,34 @@ pub fn quaternion_columns(skeleton: &Skeleton) -> Vec<(usize, String)> {
 }
 
 impl ClipFile {
+    /// The clip as DeepMimic's JSON text (`Loop`, optional `VelFilterCutoff`, `Frames` one per line),
+    /// which [`ClipFile::parse`] reads back to the same numbers.
+    #[must_use]
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::from("{\n");
+        let mode = match self.loop_mode {
+            LoopMode::Wrap => "wrap",
+            LoopMode::None => "none",
+        };
+        let _ = writeln!(s, "\"Loop\": \"{mode}\",");
+        if let Some(hz) = self.vel_filter_cutoff_hz {
+            let _ = writeln!(s, "\"VelFilterCutoff\": {hz},");
+        }
+        s.push_str("\"Frames\":\n[\n");
+        for (i, frame) in self.frames.iter().enumerate() {
+            let cells: Vec<String> = frame.iter().map(|v| format!("{v}")).collect();
+            let _ = writeln!(
+                s,
+                "  [{}]{}",
+                cells.join(", "),
+                if i + 1 < self.frames.len() { "," } else { "" }
+            );
+        }
+        s.push_str("]\n}\n");
+        s
+    }
+
     /// Reads and validates a clip file for `skeleton`.
     pub fn read(path: &Path, skeleton: &Skeleton) -> Result<Self, ClipFileError> {
         let text = std::fs::read_to_string(path).map_err(|source| ClipFileError::Io {

@@ -9,6 +9,8 @@
 //!   bundles the three: it is what the reward crate compares.
 //! - [`math`] is the one home of quaternion and heading conventions (y-up, w-first files).
 //! - [`check_clip`] is the clip checker behind `cargo run -p kinematics -- check FILE`.
+//! - [`bvh`] reads BVH motion capture and retargets it onto humanoid3d
+//!   (`cargo run -p kinematics -- import-bvh FILE`).
 //!
 //! Not for: physics (that is `sim`), rewards (`reward`), or rendering.
 //!
@@ -27,6 +29,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod bvh;
 pub mod character_file;
 pub mod check;
 pub mod clip;

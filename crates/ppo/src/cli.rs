@@ -42,6 +42,10 @@ pub struct Cli {
     /// A TOML or JSON file with any PpoConfig fields; flags override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// A built-in base configuration instead of mimic's defaults: `deepmimic`, DeepMimic's PPO
+    /// settings (`crates/ppo/presets/deepmimic.toml`, which lists what differs). Flags override it.
+    #[arg(long, value_enum, conflicts_with = "config")]
+    pub preset: Option<ConfigPreset>,
     /// Parallel environments.
     #[arg(long)]
     pub num_envs: Option<usize>,
@@ -137,11 +141,36 @@ pub enum Command {
     },
 }
 
+/// The built-in base configurations of `--preset`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ConfigPreset {
+    /// DeepMimic's PPO settings (2018 code), as near as mimic's trainer takes them.
+    Deepmimic,
+}
+
+impl ConfigPreset {
+    /// The preset's TOML text.
+    #[must_use]
+    pub fn toml(self) -> &'static str {
+        match self {
+            ConfigPreset::Deepmimic => include_str!("../presets/deepmimic.toml"),
+        }
+    }
+
+    /// The preset as a configuration (every other field at its default).
+    pub fn config(self) -> anyhow::Result<PpoConfig> {
+        toml::from_str(self.toml()).with_context(|| format!("the built-in preset {self:?}"))
+    }
+}
+
 impl Cli {
-    /// The configuration: defaults, then `--config`, then flags.
+    /// The configuration: defaults (or `--preset`), then `--config`, then flags.
     pub fn resolve(&self) -> anyhow::Result<PpoConfig> {
         let mut c = match &self.config {
-            None => PpoConfig::default(),
+            None => match self.preset {
+                Some(p) => p.config()?,
+                None => PpoConfig::default(),
+            },
             Some(path) => {
                 let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
                 if path.extension().is_some_and(|e| e == "json") {
@@ -205,6 +234,7 @@ impl Cli {
             ("--clip", self.clip.is_some()),
             ("--seed", self.seed.is_some()),
             ("--config", self.config.is_some()),
+            ("--preset", self.preset.is_some()),
             ("--num-envs", self.num_envs.is_some()),
             ("--num-steps", self.num_steps.is_some()),
             ("--overlap", self.overlap.is_some()),

@@ -40,6 +40,19 @@ pub struct PpoConfig {
     /// then learns, as DeepMimic. Needs `threads` ≥ 2 (or 0 on a machine with 2 or more cores) to
     /// gain anything; the result does not depend on the thread count.
     pub overlap: bool,
+    /// With `overlap`, the decoupled PPO objective (Hilton et al. 2021, "Batch size-invariance for
+    /// policy optimization"): the ratio is clipped around the *proximal* policy (the policy as it
+    /// was before this update) and each sample's term is weighted by
+    /// `min(π_prox / π_behaviour, behaviour_ratio_clip)`, which corrects for the data coming from
+    /// the policy one update older. Off, the ratio is taken against that older behaviour policy, so
+    /// the update starts one update's KL away from it: on walk that clipped 75–84 % of samples and
+    /// learned far slower (`docs/experiments/walk-overlap`). No effect without `overlap`, where the
+    /// two policies are the same.
+    pub proximal_clip: bool,
+    /// Truncation `c̄` of the behaviour weight `min(π_prox / π_behaviour, c̄)` of `proximal_clip`:
+    /// 1 truncates as V-trace does (Espeholt et al. 2018), trading a little bias for bounded
+    /// variance; a large value keeps the estimate unbiased.
+    pub behaviour_ratio_clip: f32,
     /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
     pub hidden: Vec<usize>,
     /// Discount γ. DeepMimic: 0.95.
@@ -111,6 +124,8 @@ impl Default for PpoConfig {
             num_steps: 256,
             threads: 0,
             overlap: false,
+            proximal_clip: true,
+            behaviour_ratio_clip: 1.0,
             hidden: vec![1024, 512],
             gamma: 0.95,
             gae_lambda: 0.95,
@@ -207,6 +222,12 @@ impl PpoConfig {
             pos_f(f(self.clip_coef)),
             "a positive number",
             self.clip_coef,
+        )?;
+        check(
+            "behaviour_ratio_clip",
+            pos_f(f(self.behaviour_ratio_clip)),
+            "a positive number (the behaviour weight is truncated at it)",
+            self.behaviour_ratio_clip,
         )?;
         check(
             "norm_adv_clip",

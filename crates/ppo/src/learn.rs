@@ -1,6 +1,8 @@
 //! The PPO update on one [`Rollout`]: values and bootstrap from the critic, GAE, advantage
 //! normalisation and clipping, then epochs × minibatches of the clipped-surrogate actor step and the
-//! critic step.
+//! critic step. With `overlap` and `proximal_clip`, the rollout's log-probabilities under the
+//! policy as it is before the update (the proximal policy) are computed first, and the actor step
+//! uses the decoupled objective ([`crate::update::decoupled_surrogate`]).
 //!
 //! It reads only the rollout, the networks, their optimisers and the shuffling RNG, so it can run on
 //! one core while the next rollout is collected on the other ([`crate::train`]'s overlap).
@@ -18,7 +20,9 @@ use crate::gae::compute_gae;
 use crate::policy::{Actor, Critic, log_prob};
 use crate::rollout::Rollout;
 use crate::train::ValueScale;
-use crate::update::{bound_loss, clip_global_norm, clipped_surrogate, tensor1, tensor2, to_vec, value_loss};
+use crate::update::{
+    bound_loss, clip_global_norm, clipped_surrogate, decoupled_surrogate, tensor1, tensor2, to_vec, value_loss,
+};
 
 /// The networks and optimisers an update changes.
 pub struct Networks<'a> {
@@ -39,10 +43,16 @@ pub struct UpdateStats {
     pub policy_loss: f32,
     /// Value loss (normalised units).
     pub value_loss: f32,
-    /// Approximate KL `(ρ − 1) − ln ρ` against the behaviour policy.
+    /// Approximate KL `(ρ − 1) − ln ρ` of the policy being trained against the policy the ratio is
+    /// clipped around: the behaviour policy, or with `proximal_clip` the policy before this update.
     pub approx_kl: f32,
     /// Fraction of samples whose ratio was clipped.
     pub clip_fraction: f32,
+    /// With `proximal_clip`: mean behaviour weight `π_prox / π_behaviour` before truncation (1
+    /// without lag); NaN otherwise.
+    pub behaviour_ratio: f32,
+    /// With `proximal_clip`: fraction of samples whose behaviour weight was truncated.
+    pub behaviour_truncated: f32,
     /// Seconds spent (values, GAE and the gradient steps).
     pub learn_s: f64,
 }
@@ -93,6 +103,36 @@ pub fn update(
         }
     }
 
+    // ── Proximal policy (overlap) ─────────────────────────────────────────────────────────────
+    // log π_prox of every sample under the policy as it is now, before this update, and the
+    // truncated weight w = min(π_prox / π_behaviour, c̄).
+    let decoupled = c.overlap && c.proximal_clip;
+    let (mut logp_prox, mut weight) = (Vec::new(), Vec::new());
+    let (mut ratio_sum, mut truncated) = (0.0_f64, 0_usize);
+    if decoupled {
+        let actor_inf = actor.valid();
+        let log_std = actor_inf.log_std.val();
+        logp_prox.reserve(total);
+        for start in (0..total).step_by(VALUE_BATCH) {
+            let end = (start + VALUE_BATCH).min(total);
+            let x = tensor2(&obs[start * d_obs..end * d_obs], end - start, d_obs, &inference);
+            let a = tensor2(&actions[start * d_act..end * d_act], end - start, d_act, &inference);
+            logp_prox.extend(to_vec(log_prob(actor_inf.mean.forward(x), log_std.clone(), a)));
+        }
+        weight = logp_prox
+            .iter()
+            .zip(&rollout.logp)
+            .map(|(&p, &b)| {
+                let rho = (p - b).exp();
+                ratio_sum += f64::from(rho);
+                if rho > c.behaviour_ratio_clip {
+                    truncated += 1;
+                }
+                rho.min(c.behaviour_ratio_clip)
+            })
+            .collect();
+    }
+
     // ── GAE ───────────────────────────────────────────────────────────────────────────────────
     let mut adv = vec![0.0_f32; total];
     let mut ret = vec![0.0_f32; total];
@@ -127,13 +167,16 @@ pub fn update(
     let mut order: Vec<usize> = (0..total).collect();
     let (mut pl_sum, mut vl_sum, mut kl_sum, mut cf_sum, mut batches) = (0.0, 0.0, 0.0, 0.0, 0);
     let mb = c.minibatch_size;
-    let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret) = (
+    let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret, mut b_w) = (
         Vec::with_capacity(mb * d_obs),
         Vec::with_capacity(mb * d_act),
         Vec::new(),
         Vec::new(),
         Vec::new(),
+        Vec::new(),
     );
+    // The log-probabilities the ratio is taken against.
+    let logp_ref = if decoupled { &logp_prox } else { &rollout.logp };
     for _ in 0..c.update_epochs {
         for i in (1..total).rev() {
             let j = rng.random_range(0..=i);
@@ -149,19 +192,32 @@ pub fn update(
             b_logp.clear();
             b_adv.clear();
             b_ret.clear();
+            b_w.clear();
             for &k in chunk {
                 b_obs.extend_from_slice(&obs[k * d_obs..(k + 1) * d_obs]);
                 b_act.extend_from_slice(&actions[k * d_act..(k + 1) * d_act]);
-                b_logp.push(rollout.logp[k]);
+                b_logp.push(logp_ref[k]);
                 b_adv.push(adv_n[k]);
                 b_ret.push(ret_n[k]);
+                if decoupled {
+                    b_w.push(weight[k]);
+                }
             }
             let x = tensor2(&b_obs, m, d_obs, device);
             // Actor.
             let mu = actor.mean.forward(x.clone());
             let lp = log_prob(mu.clone(), actor.log_std.val(), tensor2(&b_act, m, d_act, device));
-            let (surrogate, ratio) =
-                clipped_surrogate(lp, tensor1(&b_logp, device), tensor1(&b_adv, device), c.clip_coef);
+            let (surrogate, ratio) = if decoupled {
+                decoupled_surrogate(
+                    lp,
+                    tensor1(&b_logp, device),
+                    tensor1(&b_w, device),
+                    tensor1(&b_adv, device),
+                    c.clip_coef,
+                )
+            } else {
+                clipped_surrogate(lp, tensor1(&b_logp, device), tensor1(&b_adv, device), c.clip_coef)
+            };
             let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
             let mut grads = GradientsParams::from_grads(loss.backward(), &*actor);
             clip_global_norm(&*actor, &mut grads, c.max_grad_norm);
@@ -187,6 +243,16 @@ pub fn update(
         value_loss: vl_sum / b,
         approx_kl: kl_sum / b,
         clip_fraction: cf_sum / b,
+        behaviour_ratio: if decoupled {
+            (ratio_sum / total as f64) as f32
+        } else {
+            f32::NAN
+        },
+        behaviour_truncated: if decoupled {
+            truncated as f32 / total as f32
+        } else {
+            f32::NAN
+        },
         learn_s: started.elapsed().as_secs_f64(),
     }
 }

@@ -3,6 +3,9 @@
 //! - Actor: `−mean(min(ρ·Â, clip(ρ, 1−ε, 1+ε)·Â))` with `ρ = exp(log π − log π_old)` and `Â` the
 //!   normalised, clipped advantage; plus the bound loss `0.5·mean_batch Σ_dims violation²` of the
 //!   mean action outside its normalised bounds.
+//! - Actor with `overlap` and `proximal_clip` (the decoupled objective of Hilton et al. 2021):
+//!   `−mean(w·min(r·Â, clip(r, 1−ε, 1+ε)·Â))` with `r = π / π_prox` against the policy before this
+//!   update and `w = min(π_prox / π_behaviour, c̄)` a fixed (no-gradient) weight for the lag.
 //! - Critic: `0.5·mean((V_n − G_n)²)` in normalised value units (DeepMimic's form).
 //! - Burn clips gradients per tensor; PPO's `max_grad_norm` is over all of a network's parameters,
 //!   so [`clip_global_norm`] computes that norm with a visitor and rescales every gradient.
@@ -26,6 +29,25 @@ pub fn clipped_surrogate(
     let unclipped = ratio.clone() * adv.clone();
     let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
     (unclipped.min_pair(clipped).mean().neg(), ratio)
+}
+
+/// The decoupled clipped surrogate (to minimise): the ratio is clipped around the proximal policy
+/// and each term weighted by `weight` (the truncated behaviour ratio, a constant).
+///
+/// # Shapes
+/// - logp, logp_prox, weight, adv: `[batch]` → scalar `[1]`; the second output is `r = π / π_prox`.
+#[must_use]
+pub fn decoupled_surrogate(
+    logp: Tensor<1>,
+    logp_prox: Tensor<1>,
+    weight: Tensor<1>,
+    adv: Tensor<1>,
+    clip_coef: f32,
+) -> (Tensor<1>, Tensor<1>) {
+    let ratio = (logp - logp_prox).exp();
+    let unclipped = ratio.clone() * adv.clone();
+    let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
+    ((unclipped.min_pair(clipped) * weight).mean().neg(), ratio)
 }
 
 /// Bound loss on mean actions outside `[low, high]` (normalised units).
@@ -140,6 +162,42 @@ mod tests {
         assert!((got - expect).abs() < 1e-6, "{got} vs {expect}");
         // By hand: 1.10517, 1.2, -0.8 (min of -0.6065 and -0.8), -2·0.904837 = -1.80967.
         assert!((expect - (-(1.105_171 + 1.2 - 0.8 - 1.809_675) / 4.0)).abs() < 1e-5);
+    }
+
+    /// With weights, terms are scaled one by one; with the proximal policy equal to the behaviour
+    /// policy and unit weights it is PPO's objective exactly.
+    #[test]
+    fn decoupled_objective_weights_each_term_and_reduces_to_ppo_without_lag() {
+        let d = Device::default();
+        let logp = [0.1, 0.5, -0.5, -0.1];
+        let adv = [1.0, 1.0, -1.0, -2.0];
+        let (ppo, _) = clipped_surrogate(tensor1(&logp, &d), tensor1(&[0.0; 4], &d), tensor1(&adv, &d), 0.2);
+        let (same, _) = decoupled_surrogate(
+            tensor1(&logp, &d),
+            tensor1(&[0.0; 4], &d),
+            tensor1(&[1.0; 4], &d),
+            tensor1(&adv, &d),
+            0.2,
+        );
+        assert_eq!(to_vec(ppo)[0].to_bits(), to_vec(same)[0].to_bits());
+        // Proximal log-probabilities 0.4 higher than the behaviour's: r = e^(logp − 0.4), so the
+        // second sample (e^0.1 = 1.105) is inside the clip range that PPO's e^0.5 was outside.
+        let prox = [0.4; 4];
+        let w = [0.5, 1.0, 2.0, 0.0];
+        let (loss, ratio) = decoupled_surrogate(
+            tensor1(&logp, &d),
+            tensor1(&prox, &d),
+            tensor1(&w, &d),
+            tensor1(&adv, &d),
+            0.2,
+        );
+        let r = to_vec(ratio);
+        assert!((r[1] - 0.1_f32.exp()).abs() < 1e-6);
+        // By hand: r = e^-0.3 = 0.7408 (clip 0.8: min(0.7408, 0.8) = 0.7408), e^0.1 = 1.1052,
+        // e^-0.9 = 0.4066 (A < 0: min(-0.4066, -0.8) = -0.8), e^-0.5 (weight 0).
+        let expect = -(0.5 * 0.740_818 + 1.0 * 1.105_171 + 2.0 * -0.8 + 0.0) / 4.0;
+        let got = to_vec(loss)[0];
+        assert!((got - expect).abs() < 1e-5, "{got} vs {expect}");
     }
 
     #[test]

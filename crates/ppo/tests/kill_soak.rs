@@ -73,7 +73,7 @@ fn a_run_killed_twenty_times_even_while_checkpointing_ends_as_if_never_killed() 
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(20);
-    let iterations = 60 + 3 * kills_wanted as u64;
+    let iterations = 60 + 6 * kills_wanted as u64; // a resume makes about 5 iterations before its kill
     let dir = temp_dir("kill-soak");
     let config = dir.join("config.toml");
     std::fs::write(&config, format!("{CONFIG}samples = {}\n", iterations * 256)).unwrap();

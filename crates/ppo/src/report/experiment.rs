@@ -252,6 +252,19 @@ mod tests {
             "{ci:?}"
         );
 
+        // Paired by seed: (0.1/0.3 · 0.2/0.4 · 0.2/0.5)^(1/3) = (1/15)^(1/3).
+        assert_eq!(c.pairs, 3);
+        assert!((c.paired.unwrap() - (1.0_f64 / 15.0).cbrt()).abs() < 1e-12);
+        assert_eq!(c.censored, (false, false));
+        // 0.9 sustained: baseline seed 3 ends at 0.9, 0.91 (not three in a row), censored at the
+        // budget, so the ratio of means is an upper bound and that seed leaves the pairing.
+        let sustained_09 = Metric::SamplesTo {
+            level: 0.9,
+            sustained: true,
+        };
+        let c9 = clip.comparison("motion", sustained_09).unwrap();
+        assert_eq!((c9.censored, c9.pairs), ((false, true), 2));
+
         // 0.9 first: motion seed 3 has not got there, but it is still short of its budget, so it
         // has no value yet (the budget would be no bound on it) and is left out.
         let m = motion
@@ -281,6 +294,14 @@ mod tests {
         assert!(report.contains("(10,000 resamples"), "{report}");
         assert!(report.contains("| walk | motion | 3 of 4 | 2 of 3 | 4 |"), "{report}");
         assert!(report.contains("| 0.17 [0.10, 0.20] |"), "{report}");
+        assert!(
+            report.contains("| motion | samples to 0.9 (sustained) | ≤ "),
+            "{report}"
+        );
+        assert!(
+            report.contains("| motion | samples to 0.7 (first) | 0.42 [") && report.contains("| 0.41 ["),
+            "{report}"
+        );
         assert!(!report.contains("NaN") && !report.contains("inf"), "{report}");
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -139,7 +139,10 @@ pub fn render(summary: &ReportSummary) -> String {
          when a run reaches its budget), else, for a run at its budget, the mean of its last {FINAL_TESTS} tests.\n\n\
          Intervals are 95 % percentile bootstraps of the mean over seeds ({} resamples, \
          fixed seed); a ratio is an arm's mean over the baseline's, its interval from resampling both arms \
-         independently. p is the two-sided Mann–Whitney U test of the per-seed values: exact (all splits of \
+         independently. A ratio marked ≥ (≤) has censored values in the arm (the baseline), so it is a lower (upper) \
+         bound; \"bounds only\" has them in both. *Paired by seed* is the geometric mean of the per-seed ratios over the seeds that \
+         reached the level in both arms (counted in brackets), its interval from resampling those seeds: \
+         it removes what a seed shares across arms, such as the machine it ran on. p is the two-sided Mann–Whitney U test of the per-seed values: exact (all splits of \
          the pooled values, ties by midranks) up to {} splits, else the normal approximation \
          with tie and continuity corrections. With fewer than 2 seeds an interval or p is shown as {DASH}.",
         thousands(BOOTSTRAP_RESAMPLES as u64),
@@ -187,14 +190,33 @@ fn clip_section(s: &mut String, clip: &ClipSummary, baseline: &str) {
     }
     if !clip.comparisons.is_empty() {
         let _ = writeln!(s, "\n### Compared with the baseline (`{baseline}`)\n");
-        *s += &header(&["arm", "metric", "ratio to baseline [95 % CI]", "p (Mann–Whitney)"]);
+        *s += &header(&[
+            "arm",
+            "metric",
+            "ratio to baseline [95 % CI]",
+            "p (Mann–Whitney)",
+            "paired by seed [95 % CI] (seeds)",
+        ]);
         for c in &clip.comparisons {
-            let ratio = c.ratio.map_or(DASH.to_owned(), |r| format!("{r:.2}"));
+            // With censored values (bounds) the ratio of means is a bound itself.
+            let bound = match c.censored {
+                (false, false) => "",
+                (true, false) => "≥ ",
+                (false, true) => "≤ ",
+                (true, true) => "bounds only: ",
+            };
+            let ratio = c.ratio.map_or(DASH.to_owned(), |r| format!("{bound}{r:.2}"));
+            let paired = c.paired.map_or(DASH.to_owned(), |r| format!("{r:.2}"));
             *s += &row(&[
                 c.arm.clone(),
                 c.metric.name(),
                 format!("{ratio} {}", interval(c.ci, |v| format!("{v:.2}"))),
                 p_value(c.p_value),
+                format!(
+                    "{paired} {} ({})",
+                    interval(c.paired_ci, |v| format!("{v:.2}")),
+                    c.pairs
+                ),
             ]);
         }
     }

@@ -227,6 +227,16 @@ pub struct Comparison {
     pub ci: Option<Interval>,
     /// Two-sided Mann–Whitney p-value of the per-seed values.
     pub p_value: Option<f64>,
+    /// Geometric mean of the per-seed ratios arm / baseline over the seeds both arms have, neither
+    /// censored (see [`stats::paired_ratio`]); `None` without such seeds.
+    pub paired: Option<f64>,
+    /// 95 % bootstrap interval of `paired` (seed pairs resampled).
+    pub paired_ci: Option<Interval>,
+    /// Seeds in the pairing.
+    pub pairs: usize,
+    /// Whether some of the arm's and of the baseline's values are censored (the level not reached,
+    /// the value a bound): the ratio of means is then a lower bound, an upper bound, or neither.
+    pub censored: (bool, bool),
 }
 
 impl Comparison {
@@ -241,6 +251,22 @@ impl Comparison {
             && [arm, baseline]
                 .iter()
                 .any(|a| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c)));
+        // Pairs: the same seed in both arms, reached (not censored) in both.
+        let (mut px, mut py) = (Vec::new(), Vec::new());
+        if let (Some(a), Some(b)) = (arm.metric(metric), baseline.metric(metric)) {
+            for (i, seed) in a.seeds.iter().enumerate() {
+                if let Some(j) = b.seeds.iter().position(|s| s == seed) {
+                    if !a.censored[i] && !b.censored[j] {
+                        px.push(a.values[i]);
+                        py.push(b.values[j]);
+                    }
+                }
+            }
+        }
+        let any_censored = |a: &ArmSummary| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c));
+        let censored = (any_censored(arm), any_censored(baseline));
+        let paired = stats::paired_ratio(&px, &py);
+        let paired_ci = stats::bootstrap_paired_ratio_ci(&px, &py, BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED);
         if censored_wall {
             return Comparison {
                 arm: arm.arm.clone(),
@@ -248,6 +274,10 @@ impl Comparison {
                 ratio: None,
                 ci: None,
                 p_value: None,
+                paired,
+                paired_ci,
+                pairs: px.len(),
+                censored,
             };
         }
         Comparison {
@@ -256,6 +286,10 @@ impl Comparison {
             ratio: stats::ratio_of_means(&x, &y),
             ci: stats::bootstrap_ratio_ci(&x, &y, BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED),
             p_value: stats::mann_whitney_p(&x, &y),
+            paired,
+            paired_ci,
+            pairs: px.len(),
+            censored,
         }
     }
 }
