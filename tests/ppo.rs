@@ -508,6 +508,24 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
     std::fs::write(&csv, "iteration,samples\n1,2\n").unwrap();
     let err = MetricsWriter::open(&dir).err().unwrap().to_string();
     assert!(err.contains("metrics.csv") && err.contains("columns"), "{err}");
+    // A file from before the two behaviour-weight columns is upgraded: its rows get empty cells
+    // (read as NaN), a row cut short is still dropped, and new rows follow in full.
+    let before = &COLUMNS[..COLUMNS.len() - 2];
+    assert_eq!(
+        COLUMNS[COLUMNS.len() - 2..],
+        ["behaviour_weight", "behaviour_truncated"]
+    );
+    let old_row = vec!["1"; before.len()].join(",");
+    std::fs::write(&csv, format!("{}\n{old_row}\n2,81", before.join(","))).unwrap();
+    let mut w = MetricsWriter::open(&dir).unwrap();
+    w.write(&row(3.0)).unwrap();
+    let t = MetricsTable::read(&csv).unwrap();
+    assert_eq!(t.columns, COLUMNS);
+    assert_eq!(t.rows.len(), 2);
+    assert!(
+        t.rows[0][..before.len()].iter().all(|&v| v == 1.0) && t.rows[0][before.len()..].iter().all(|v| v.is_nan())
+    );
+    assert_eq!(t.rows[1], row(3.0));
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -896,41 +914,86 @@ fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_t
     // The first iteration has no lag either way.
     assert!(decoupled[0].0 < 1e-6 && lagged[0].0 < 1e-6);
 
-    // The weights, seen through the update itself.
-    let mut t = ppo::train::Trainer::new(one_step(true), PointEnv::new(4, 9));
-    t.iteration().unwrap();
-    t.iteration().unwrap();
-    let rollout = t.pending.take().unwrap(); // collected by the policy one update older than t's
-    let bounds = t.envs.action_bounds();
-    let config = t.config.clone();
-    let mut shuffle = t.shuffle_rng.clone();
-    let u = ppo::learn::update(
-        ppo::learn::Networks {
-            actor: &mut t.actor,
-            critic: &mut t.critic,
-            actor_opt: &mut t.actor_opt,
-            critic_opt: &mut t.critic_opt,
-        },
-        &rollout,
-        &config,
-        t.value,
-        (&bounds.0, &bounds.1),
-        &t.device,
-        &mut shuffle,
-    );
+    // The weights, seen through the update itself: the behaviour ratio it reports is the one
+    // computed here from the stored and the current log-probabilities, and the weights reach the
+    // loss (truncated at 1e-9, the actor barely moves; at 1 it moves).
+    let probe = |clip: f32| {
+        use burn::tensor::{Device, Tensor, TensorData};
+        let config = PpoConfig {
+            behaviour_ratio_clip: clip,
+            bound_loss_coef: 0.0,
+            ..one_step(true)
+        };
+        let mut t = ppo::train::Trainer::new(config.clone(), PointEnv::new(4, 9));
+        t.iteration().unwrap();
+        t.iteration().unwrap();
+        let rollout = t.pending.take().unwrap(); // collected by the policy one update older than t's
+        let d = Device::default().autodiff();
+        let rows = rollout.len();
+        let x = Tensor::<2>::from_data(TensorData::new(rollout.obs.clone(), [rows, rollout.d_obs]), &d);
+        let a = Tensor::<2>::from_data(TensorData::new(rollout.actions.clone(), [rows, rollout.d_act]), &d);
+        let lp = ppo::policy::log_prob(t.actor.mean.forward(x), t.actor.log_std.val(), a);
+        let lp = lp.into_data().as_slice::<f32>().unwrap().to_vec();
+        let ratio = lp
+            .iter()
+            .zip(&rollout.logp)
+            .map(|(p, b)| f64::from((p - b).exp()))
+            .sum::<f64>()
+            / rows as f64;
+        let before = values(&t.actor);
+        let bounds = t.envs.action_bounds();
+        let mut shuffle = t.shuffle_rng.clone();
+        let u = ppo::learn::update(
+            ppo::learn::Networks {
+                actor: &mut t.actor,
+                critic: &mut t.critic,
+                actor_opt: &mut t.actor_opt,
+                critic_opt: &mut t.critic_opt,
+            },
+            &rollout,
+            &config,
+            t.value,
+            (&bounds.0, &bounds.1),
+            &t.device,
+            &mut shuffle,
+        );
+        let moved = values(&t.actor)
+            .iter()
+            .zip(&before)
+            .map(|(a, b)| (f32::from_bits(*a) - f32::from_bits(*b)).abs())
+            .fold(0.0_f32, f32::max);
+        (u, ratio, moved)
+    };
+    let (u, ratio, moved) = probe(1.0);
     eprintln!(
-        "behaviour weights: mean {:.3}, truncated {:.2}",
-        u.behaviour_ratio, u.behaviour_truncated
+        "behaviour ratio: mean {:.3} (computed here {ratio:.3}), weight {:.3}, truncated {:.2}; actor moved {moved:.2e}",
+        u.behaviour_ratio, u.behaviour_weight, u.behaviour_truncated
+    );
+    assert!(
+        (f64::from(u.behaviour_ratio) - ratio).abs() < 1e-4 * ratio,
+        "{} vs {ratio}",
+        u.behaviour_ratio
     );
     assert!(
         (u.behaviour_ratio - 1.0).abs() < 0.25,
-        "mean weight {}",
+        "mean ratio {}",
         u.behaviour_ratio
     );
     assert!(
         u.behaviour_truncated > 0.05 && u.behaviour_truncated < 0.95,
         "the lag moved some samples' probability up and some down ({})",
         u.behaviour_truncated
+    );
+    assert!(
+        u.behaviour_weight < 1.0 && u.behaviour_weight > 0.5,
+        "mean truncated weight {}",
+        u.behaviour_weight
+    );
+    let (_, _, barely) = probe(1e-9);
+    eprintln!("with the weights truncated at 1e-9 the actor moved {barely:.2e}");
+    assert!(
+        barely < 1e-3 * moved,
+        "the weights do not reach the loss ({barely} vs {moved})"
     );
 }
 
@@ -975,6 +1038,10 @@ fn the_deepmimic_preset_carries_the_numbers_of_deepmimics_agent_file() {
     assert_eq!(c.action_std, agent["ExpParamsBeg"]["Noise"].as_f64().unwrap() as f32);
     assert_eq!(c.action_std, agent["ExpParamsEnd"]["Noise"].as_f64().unwrap() as f32);
     assert!(c.curriculum && c.curriculum_samples as f64 == arg("--anneal_samples"));
+    assert!(
+        c.samples >= c.curriculum_samples,
+        "the curriculum completes within the budget"
+    );
     assert_eq!((c.max_grad_norm, c.learn_log_std, c.overlap), (0.0, false, false));
     assert_eq!(c.sim.control_hz, 30.0);
     // Negative control: mimic's defaults are not DeepMimic's (Adam, other step sizes).

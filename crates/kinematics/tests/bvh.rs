@@ -25,12 +25,12 @@ fn motion(name: &str) -> PathBuf {
 const HAND_MADE: &str = "HIERARCHY
 ROOT pelvis
 {
-  OFFSET 0 0 0
+  OFFSET 5 6 7
   CHANNELS 6 Yrotation Xposition Zrotation Yposition Zposition Xrotation
   JOINT arm
   {
     OFFSET 1 2 3
-    CHANNELS 3 Xrotation Zrotation Yrotation
+    CHANNELS 4 Xrotation Zrotation Yrotation Yposition
     End Site
     {
       OFFSET 0 -1 0
@@ -40,16 +40,19 @@ ROOT pelvis
 MOTION
 Frames: 2
 Frame Time: 0.5
-0 0 0 0 0 0 0 0 0
-30 1 45 2 3 60 10 20 90
+0 0 0 0 0 0 0 0 0 0
+30 1 45 2 3 60 10 20 90 7
 ";
 
 /// Channels are applied in the order the file lists them, in degrees; position channels replace
-/// the offset. Negative control: composing the same angles in another order gives another pose.
+/// the offset's coordinate (the root's offset 5 6 7 is not added; the arm keeps its offset's x and
+/// z). Negative control: composing the same angles in another order gives another pose.
 #[test]
 fn a_hand_made_bvh_with_a_known_rotation_order_gives_the_known_pose() {
     let bvh = Bvh::parse(HAND_MADE, Path::new("hand.bvh")).unwrap();
-    assert_eq!(bvh.num_channels, 9);
+    assert_eq!(bvh.num_channels, 10);
+    // The rest pose is the offsets: position channels at their offset's coordinate.
+    assert_eq!(bvh.rest_values(), [0.0, 5.0, 0.0, 6.0, 7.0, 0.0, 0.0, 0.0, 0.0, 2.0]);
     assert_eq!(bvh.joints[1].end_site, Some(DVec3::new(0.0, -1.0, 0.0)));
     let (mut rot, mut pos) = (Vec::new(), Vec::new());
     bvh.world_transforms(&bvh.frames[1], &mut rot, &mut pos);
@@ -59,7 +62,7 @@ fn a_hand_made_bvh_with_a_known_rotation_order_gives_the_known_pose() {
     assert!(rot[0].angle_between(root) < 1e-9);
     assert!(rot[1].angle_between(root * arm_local) < 1e-9);
     assert!((pos[0] - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-12);
-    assert!((pos[1] - (DVec3::new(1.0, 2.0, 3.0) + root * DVec3::new(1.0, 2.0, 3.0))).length() < 1e-9);
+    assert!((pos[1] - (DVec3::new(1.0, 2.0, 3.0) + root * DVec3::new(1.0, 7.0, 3.0))).length() < 1e-9);
     // By hand: Ry(30)·Rz(45)·Rx(60) takes the x axis to (cos45·cos30, sin45, −cos45·sin30).
     let x = rot[0] * DVec3::X;
     let c45 = d(45.0).cos();
@@ -80,64 +83,85 @@ fn parse_err(text: &str) -> String {
 
 #[test]
 fn malformed_files_get_errors_naming_the_line_and_the_token() {
-    let cases: [(String, &str); 9] = [
+    let m = "a finite number of magnitude at most 1e7";
+    let cases: [(String, String); 11] = [
         (
             HAND_MADE.replace("HIERARCHY", "HIERARCHIE"),
-            "bad.bvh: line 1: expected \"HIERARCHY\", found \"HIERARCHIE\"",
+            "bad.bvh: line 1: expected \"HIERARCHY\", found \"HIERARCHIE\"".into(),
         ),
         (
             HAND_MADE.replace("OFFSET 1 2 3", "OFFSET 1 two 3"),
-            "line 8: expected the joint's offset y (a finite number of magnitude at most 1e7), found \"two\"",
+            format!("line 8: expected the joint's offset y ({m}), found \"two\""),
+        ),
+        (
+            HAND_MADE.replace("OFFSET 1 2 3", "OFFSET 1 2e300 3"),
+            format!("line 8: expected the joint's offset y ({m}), found \"2e300\""),
         ),
         (
             HAND_MADE.replace("Xrotation Zrotation Yrotation", "Xrotation Wrotation Yrotation"),
-            "line 9: expected a channel (Xposition",
+            "line 9: expected a channel (Xposition".into(),
         ),
         (
             HAND_MADE.replace("Xrotation Zrotation Yrotation", "Xrotation Xrotation Yrotation"),
-            "line 9: joint \"arm\" lists the channel Xrotation twice",
+            "line 9: joint \"arm\" lists the channel Xrotation twice".into(),
         ),
         (
-            HAND_MADE.replace("CHANNELS 3", "CHANNELS 7"),
-            "line 9: expected a channel count from 0 to 6, found 7",
+            HAND_MADE.replace("CHANNELS 4", "CHANNELS 7"),
+            "line 9: expected a channel count from 0 to 6, found 7".into(),
         ),
         (
-            HAND_MADE.replace("30 1 45 2 3 60 10 20 90", "30 1 45 2 3 60 10 20"),
-            "line 20: frame 1 has 8 values, expected 9",
+            HAND_MADE.replace("JOINT arm", "JOINT"),
+            "line 6: expected a joint name after ROOT or JOINT, on the same line, found \"{\" on the next line".into(),
         ),
         (
-            HAND_MADE.replace("30 1 45 2 3 60 10 20 90", "30 1 45 2 3 nan 10 20 90"),
-            "line 20: expected frame 1: a finite channel value of magnitude at most 1e7, found \"nan\"",
+            HAND_MADE.replace("30 1 45 2 3 60 10 20 90 7", "30 1 45 2 3 60 10 20 90"),
+            "line 20: frame 1 has 9 values, expected 10".into(),
+        ),
+        (
+            HAND_MADE.replace("30 1 45 2 3 60 10 20 90 7", "30 1 45 2 3 nan 10 20 90 7"),
+            "line 20: expected frame 1: a finite channel value of magnitude at most 1e7, found \"nan\"".into(),
         ),
         (
             HAND_MADE.replace("Frames: 2", "Frames: 3"),
-            "line 17: Frames: 3 declared, but 2 frame lines follow",
+            "line 17: Frames: 3 declared, but 2 frame lines follow".into(),
         ),
         (
             HAND_MADE.replace("Frame Time: 0.5", "Frame Time: 0"),
-            "line 18: Frame Time: expected seconds per frame in (1e-6, 10], found 0",
+            "line 18: Frame Time: expected seconds per frame in (1e-6, 1], found 0".into(),
         ),
     ];
     for (text, expected) in cases {
         let e = parse_err(&text);
-        assert!(e.contains(expected), "{e:?} does not contain {expected:?}");
+        assert!(e.contains(&expected), "{e:?} does not contain {expected:?}");
     }
-    let huge = HAND_MADE.replace("OFFSET 1 2 3", "OFFSET 1 2e300 3");
+    let cut = HAND_MADE.find("OFFSET 1 2 3").unwrap() + "OFFSET 1 2".len();
+    let e = parse_err(&HAND_MADE[..cut]);
     assert!(
-        parse_err(&huge).contains(
-            "line 8: expected the joint's offset y (a finite number of magnitude at most 1e7), found \"2e300\""
-        )
+        e.contains(&format!(
+            "line 8: expected the joint's offset z ({m}), found the end of the file"
+        )),
+        "{e}"
     );
-    let e = parse_err(&HAND_MADE[..120]);
-    assert!(e.contains("found the end of the file") || e.contains("expected"), "{e}");
     let dup = HAND_MADE.replace("JOINT arm", "JOINT pelvis");
     assert!(parse_err(&dup).contains("line 6: a second joint named \"pelvis\""));
+    // A byte-order mark is skipped; nesting deeper than MAX_DEPTH is refused before recursing.
+    assert!(Bvh::parse(&format!("\u{feff}{HAND_MADE}"), Path::new("bom.bvh")).is_ok());
+    let mut deep = String::from("HIERARCHY\nROOT j0\n{\nOFFSET 0 0 0\nCHANNELS 0\n");
+    for i in 1..80 {
+        deep += &format!("JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 0\n");
+    }
+    deep += &"}\n".repeat(80);
+    deep += "MOTION\nFrames: 1\nFrame Time: 0.1\n\n";
+    let e = parse_err(&deep);
+    assert!(e.contains("joints nested more than 64 deep"), "{e}");
 }
 
 /// The shipped walk, written as BVH by `humanoid3d_to_bvh` and imported with the defaults, is the
-/// walk again: every rotation within 1e-4 rad, the root within 0.1 mm (after the importer's ground
-/// shift), the knees' signs kept. Negative control: the same file with its channel order declared
-/// wrongly is not.
+/// walk again: every rotation within 1e-5 rad, the root within 0.1 mm (after the importer's ground
+/// shift), the knees' signs kept. So is the same walk in a Z-up world (every offset and rotation
+/// turned 90° about x), and the same walk with a T-pose rest (the arms' offsets swung out to the
+/// sides and their rotations compensated): the axis conversion and the rest-pose alignment undo
+/// them exactly. Negative control: the file with its channel order declared wrongly is not the walk.
 #[test]
 fn a_humanoid3d_clip_written_as_bvh_and_imported_again_is_itself() {
     let skeleton = humanoid3d();
@@ -187,10 +211,99 @@ fn a_humanoid3d_clip_written_as_bvh_and_imported_again_is_itself() {
         back.report.ground_shift_m.abs() < 0.02,
         "the shipped walk already stands on the ground"
     );
+    // The same motion, rebuilt in a Z-up world and with a T-pose rest.
+    let original = Bvh::parse(&text, Path::new("walk.bvh")).unwrap();
+    for (what, variant) in [("Z-up", z_up(&original)), ("T-pose rest", t_pose_rest(&original))] {
+        let moved = variant
+            .joints
+            .iter()
+            .zip(&original.joints)
+            .any(|(a, b)| (a.offset - b.offset).length() > 0.05);
+        assert!(
+            moved,
+            "{what}: the variant's offsets must differ for this test to mean anything"
+        );
+        let map = JointMap::detect(&variant).unwrap();
+        let options = RetargetOptions {
+            rate_hz: 1.0 / dt,
+            loop_mode: LoopMode::Wrap,
+            ..RetargetOptions::default()
+        };
+        let got = retarget(&variant, &map, &skeleton, &options).unwrap();
+        let (rot, root) = worst(&got.poses);
+        eprintln!("{what}: worst rotation {rot:.2e} rad, root {root:.2e} m");
+        assert!(rot < 1e-5 && root < 1e-4, "{what}: rotation {rot}, root {root}");
+    }
     // Negative control: the same numbers declared as XYZ instead of ZYX.
     let wrong = text.replace("Zrotation Yrotation Xrotation", "Xrotation Yrotation Zrotation");
     let (rot, _) = worst(&import(&wrong).poses);
     assert!(rot > 0.05, "a wrong channel order went unnoticed ({rot} rad)");
+}
+
+/// `bvh` with every joint's offset (and End Site) mapped by `offset(joint, v)`, every local
+/// rotation by `rot(joint, L)` and the root's translation by `root_pos`, written back into the same
+/// channels (ZYX rotations).
+fn rebuild(
+    bvh: &Bvh,
+    rot: impl Fn(&str, DQuat) -> DQuat,
+    offset: impl Fn(&str, bool, DVec3) -> DVec3,
+    root_pos: impl Fn(DVec3) -> DVec3,
+) -> Bvh {
+    use glam::EulerRot;
+    use kinematics::bvh::Channel;
+    let mut out = bvh.clone();
+    for joint in &mut out.joints {
+        joint.offset = offset(&joint.name, false, joint.offset);
+        joint.end_site = joint.end_site.map(|e| offset(&joint.name, true, e));
+    }
+    for (f, frame) in out.frames.iter_mut().enumerate() {
+        for (j, joint) in bvh.joints.iter().enumerate() {
+            let (l, t) = bvh.local_transform(j, &bvh.frames[f]);
+            let (z, y, x) = rot(&joint.name, l).to_euler(EulerRot::ZYX);
+            let p = root_pos(t);
+            for (k, c) in joint.channels.iter().enumerate() {
+                frame[joint.first_channel + k] = match c {
+                    Channel::Zrotation => z.to_degrees(),
+                    Channel::Yrotation => y.to_degrees(),
+                    Channel::Xrotation => x.to_degrees(),
+                    Channel::Xposition => p.x,
+                    Channel::Yposition => p.y,
+                    Channel::Zposition => p.z,
+                };
+            }
+        }
+    }
+    out
+}
+
+/// The motion in a Z-up world: every offset and position turned by `R` = 90° about x, every local
+/// rotation conjugated (`R·L·R⁻¹`).
+fn z_up(bvh: &Bvh) -> Bvh {
+    let r = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
+    rebuild(bvh, |_, l| r * l * r.conjugate(), |_, _, o| r * o, |p| r * p)
+}
+
+/// The motion with a T-pose rest: below each shoulder the offsets are swung by `S` (the arm out to
+/// its side), the shoulder's rotation becomes `L·S⁻¹` and the elbow's `S·L·S⁻¹`, so that every joint
+/// stays where it was in every frame.
+fn t_pose_rest(bvh: &Bvh) -> Bvh {
+    let s = |name: &str| {
+        let side = if name.starts_with("Right") { 1.0 } else { -1.0 };
+        DQuat::from_rotation_arc(DVec3::NEG_Y, DVec3::Z * side)
+    };
+    rebuild(
+        bvh,
+        |name, l| match name {
+            "RightArm" | "LeftArm" => l * s(name).conjugate(),
+            "RightForeArm" | "LeftForeArm" => s(name) * l * s(name).conjugate(),
+            _ => l,
+        },
+        |name, end_site, o| match (name, end_site) {
+            ("RightForeArm" | "LeftForeArm" | "RightHand" | "LeftHand", _) => s(name) * o,
+            _ => o,
+        },
+        |p| p,
+    )
 }
 
 struct Walk {
@@ -371,9 +484,21 @@ fn joint_maps_from_files_and_their_errors() {
     let bad = map_text.replace("\"calf_r\"", "\"shin_r\"");
     let e = JointMap::from_toml(&bad, "ue.toml", &bvh).unwrap_err().to_string();
     assert!(e.contains("ue.toml: right_knee = \"shin_r\": no such joint"), "{e}");
-    let crossed = map_text.replace("right_knee = \"calf_r\"", "right_knee = \"calf_l\"");
-    let e = JointMap::from_toml(&crossed, "ue.toml", &bvh).unwrap_err().to_string();
+    let doubled = map_text.replace("right_knee = \"calf_r\"", "right_knee = \"calf_l\"");
+    let e = JointMap::from_toml(&doubled, "ue.toml", &bvh).unwrap_err().to_string();
     assert!(e.contains("both mapped to \"calf_l\""), "{e}");
+    let crossed = map_text
+        .replace("right_knee = \"calf_r\"", "right_knee = \"X\"")
+        .replace("left_knee = \"calf_l\"", "left_knee = \"calf_r\"")
+        .replace("right_knee = \"X\"", "right_knee = \"calf_l\"");
+    let e = JointMap::from_toml(&crossed, "ue.toml", &bvh).unwrap_err().to_string();
+    assert!(
+        e.contains("right_knee is mapped to \"calf_l\", which is not below right_hip's joint \"thigh_r\""),
+        "{e}"
+    );
+    let missing = map_text.replace("neck = \"head\"\n", "");
+    let e = JointMap::from_toml(&missing, "ue.toml", &bvh).unwrap_err().to_string();
+    assert!(e.contains("ue.toml: missing targets: neck"), "{e}");
 }
 
 /// `kinematics import-bvh` writes a clip that `kinematics check` accepts and prints both reports.

@@ -168,6 +168,19 @@ pub fn write_durably(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
+/// Fields added to [`PpoConfig`] whose default is not what older runs did: a checkpoint written
+/// before `proximal_clip` existed trained an overlapped run with the ratio against the behaviour
+/// policy, so it reads as `proximal_clip = false` (without overlap the field has no effect and
+/// keeps its default, so such runs still equal fresh ones).
+fn legacy_config(header: &mut serde_json::Value) {
+    if let Some(config) = header.get_mut("config").and_then(|c| c.as_object_mut())
+        && !config.contains_key("proximal_clip")
+        && config.get("overlap") == Some(&serde_json::Value::Bool(true))
+    {
+        config.insert("proximal_clip".into(), serde_json::Value::Bool(false));
+    }
+}
+
 /// Reads a checkpoint's header and payload sections, verifying structure and checksum.
 pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
     let data = std::fs::read(path).map_err(|source| CheckpointError::Io {
@@ -202,7 +215,10 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
             format!("truncated in the header ({} of {hlen} bytes)", rest.len()),
         ));
     }
-    let header: Header = serde_json::from_slice(&rest[..hlen]).map_err(|e| corrupt(path, format!("header: {e}")))?;
+    let mut value: serde_json::Value =
+        serde_json::from_slice(&rest[..hlen]).map_err(|e| corrupt(path, format!("header: {e}")))?;
+    legacy_config(&mut value);
+    let header: Header = serde_json::from_value(value).map_err(|e| corrupt(path, format!("header: {e}")))?;
     let payload = &rest[hlen..];
     let expected: u64 = header.sections.iter().sum();
     if payload.len() as u64 != expected {
@@ -345,4 +361,27 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
     }
     trainer.pending = pending;
     Ok(header)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::legacy_config;
+
+    /// A header from before `proximal_clip` existed: an overlapped run used the ratio against the
+    /// behaviour policy, so it reads as `false`; a sequential run keeps the default; a header that
+    /// has the field keeps it.
+    #[test]
+    fn headers_without_proximal_clip_read_as_the_objective_they_trained_with() {
+        let read = |json: &str| {
+            let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+            legacy_config(&mut v);
+            v["config"].get("proximal_clip").cloned()
+        };
+        assert_eq!(read(r#"{"config": {"overlap": true}}"#), Some(false.into()));
+        assert_eq!(read(r#"{"config": {"overlap": false}}"#), None);
+        assert_eq!(
+            read(r#"{"config": {"overlap": true, "proximal_clip": true}}"#),
+            Some(true.into())
+        );
+    }
 }

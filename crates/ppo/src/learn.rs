@@ -48,9 +48,12 @@ pub struct UpdateStats {
     pub approx_kl: f32,
     /// Fraction of samples whose ratio was clipped.
     pub clip_fraction: f32,
-    /// With `proximal_clip`: mean behaviour weight `π_prox / π_behaviour` before truncation (1
-    /// without lag); NaN otherwise.
+    /// With `proximal_clip`: mean behaviour ratio `π_prox / π_behaviour` before truncation (its
+    /// expectation under the behaviour policy is 1); NaN otherwise.
     pub behaviour_ratio: f32,
+    /// With `proximal_clip`: mean weight after truncation, `mean(min(ρ, c̄))`, the factor by which
+    /// the lag shrinks the actor's step; NaN otherwise.
+    pub behaviour_weight: f32,
     /// With `proximal_clip`: fraction of samples whose behaviour weight was truncated.
     pub behaviour_truncated: f32,
     /// Seconds spent (values, GAE and the gradient steps).
@@ -245,6 +248,11 @@ pub fn update(
         clip_fraction: cf_sum / b,
         behaviour_ratio: if decoupled {
             (ratio_sum / total as f64) as f32
+        } else {
+            f32::NAN
+        },
+        behaviour_weight: if decoupled {
+            (weight.iter().map(|&w| f64::from(w)).sum::<f64>() / total as f64) as f32
         } else {
             f32::NAN
         },

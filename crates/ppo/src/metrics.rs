@@ -38,7 +38,13 @@ pub const COLUMNS: &[&str] = &[
     "sim_s",
     "inference_s",
     "learn_s",
+    "behaviour_weight",
+    "behaviour_truncated",
 ];
+
+/// The columns before `behaviour_weight` and `behaviour_truncated` were added (2026-12-15): a
+/// `metrics.csv` with this header is upgraded in place on resume, its old rows given empty cells.
+const COLUMNS_BEFORE_BEHAVIOUR: usize = 33;
 
 /// Appends rows to a run's `metrics.csv`.
 pub struct MetricsWriter {
@@ -56,6 +62,7 @@ impl MetricsWriter {
         } else {
             Vec::new()
         };
+        let old = upgrade(&path, old)?;
         if !old.is_empty() {
             let header = COLUMNS.join(",");
             let first = old.split(|&b| b == b'\n').next().unwrap_or_default();
@@ -124,6 +131,30 @@ impl MetricsWriter {
         writeln!(self.file, "{}", row.join(","))?;
         self.file.flush()
     }
+}
+
+/// A file written before the behaviour-weight columns existed gets them (empty in its rows);
+/// returns the file's bytes as they are now.
+fn upgrade(path: &Path, old: Vec<u8>) -> std::io::Result<Vec<u8>> {
+    let previous = COLUMNS[..COLUMNS_BEFORE_BEHAVIOUR].join(",");
+    let first = old.split(|&b| b == b'\n').next().unwrap_or_default();
+    if first != previous.as_bytes() {
+        return Ok(old);
+    }
+    let text = String::from_utf8_lossy(&old);
+    let extra = ",".repeat(COLUMNS.len() - COLUMNS_BEFORE_BEHAVIOUR);
+    let mut out = format!("{}\n", COLUMNS.join(","));
+    for line in text.split_inclusive('\n').skip(1) {
+        // A row cut short by a kill (no newline) is left for `open` to drop.
+        match line.strip_suffix('\n') {
+            Some(row) => out += &format!("{row}{extra}\n"),
+            None => out += line,
+        }
+    }
+    let tmp = path.with_extension("csv.tmp");
+    std::fs::write(&tmp, &out)?;
+    std::fs::rename(&tmp, path)?;
+    Ok(out.into_bytes())
 }
 
 /// A whole `metrics.csv`: its header and one row of numbers per iteration (`NaN` for an empty cell).

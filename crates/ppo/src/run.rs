@@ -252,6 +252,8 @@ pub fn train_run_with_progress(
             s.sim_s,
             s.inference_s,
             s.learn_s,
+            f64::from(s.behaviour_weight),
+            f64::from(s.behaviour_truncated),
         ];
         assert_eq!(row.len(), COLUMNS.len(), "a metrics row per column");
         metrics.write(&row)?;

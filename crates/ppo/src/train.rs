@@ -80,6 +80,13 @@ pub struct IterationStats {
     pub inference_s: f64,
     /// Seconds spent learning.
     pub learn_s: f64,
+    /// With `overlap` and `proximal_clip`: the mean truncated behaviour weight
+    /// `min(π_prox / π_behaviour, c̄)`, the factor by which the lag shrinks the actor's step (NaN
+    /// otherwise).
+    pub behaviour_weight: f32,
+    /// With `overlap` and `proximal_clip`: the fraction of samples whose weight was truncated (NaN
+    /// otherwise).
+    pub behaviour_truncated: f32,
 }
 
 /// All state of a run that a checkpoint must carry.
@@ -119,8 +126,15 @@ pub struct Trainer<E: VecEnvironment> {
 fn optimizer(kind: OptimizerConfig) -> ModuleOptimizer {
     match kind {
         OptimizerConfig::Adam => AdamConfig::new().with_epsilon(1e-5).init(),
+        // TF's MomentumOptimizer (DeepMimic): v ← μ·v + g, so no dampening (burn's default is 0.1,
+        // which would scale every step by 0.9).
         OptimizerConfig::Sgd { momentum } => SgdConfig::new()
-            .with_momentum(Some(MomentumConfig::new().with_momentum(momentum).with_nesterov(false)))
+            .with_momentum(Some(
+                MomentumConfig::new()
+                    .with_momentum(momentum)
+                    .with_dampening(0.0)
+                    .with_nesterov(false),
+            ))
             .init(),
     }
 }
@@ -180,7 +194,10 @@ impl<E: VecEnvironment> Trainer<E> {
     ///   action noise and the shuffling, as before overlap existed).
     /// - With `overlap`: learn on the rollout collected during the previous iteration while the next
     ///   one is collected, on another core, with the policy as it was before this update (the
-    ///   behaviour log-probabilities keep PPO's ratio exact; the policy lags one update). The first
+    ///   policy lags one update; with `proximal_clip` the update clips around the policy before it
+    ///   and weights each sample by the truncated ratio to the behaviour policy, see
+    ///   [`crate::learn`]; without it, the ratio is taken against the stored behaviour
+    ///   log-probabilities). The first
     ///   iteration collects its rollout alone. The action noise and the shuffling draw from separate
     ///   RNG streams, so the result does not depend on how the two halves interleave: the same seed
     ///   and thread count give the same run, and a pending rollout travels in the checkpoint.
@@ -299,6 +316,8 @@ impl<E: VecEnvironment> Trainer<E> {
             sim_s: rollout.sim_s,
             inference_s: rollout.inference_s,
             learn_s: u.learn_s,
+            behaviour_weight: u.behaviour_weight,
+            behaviour_truncated: u.behaviour_truncated,
         }
     }
 
@@ -314,5 +333,59 @@ impl<E: VecEnvironment> Trainer<E> {
                 .mean
                 .forward(tensor2(&o, o.len() / d_obs, d_obs, &Device::default())),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::module::{Module, Param};
+    use burn::optim::GradientsParams;
+    use burn::tensor::{Device, Tensor, TensorData};
+
+    use super::optimizer;
+    use crate::config::OptimizerConfig;
+
+    #[derive(Module, Debug)]
+    struct Scalar {
+        w: Param<Tensor<1>>,
+    }
+
+    /// Steps of `loss = w` (gradient 1) from w = 0 with learning rate 0.1.
+    fn steps(momentum: f64, dampening: Option<f64>) -> Vec<f32> {
+        let device = Device::default().autodiff();
+        let mut p = Scalar {
+            w: Param::from_tensor(Tensor::from_data(TensorData::new(vec![0.0_f32], [1]), &device)),
+        };
+        let mut opt = match dampening {
+            None => optimizer(OptimizerConfig::Sgd { momentum }),
+            Some(d) => burn::optim::SgdConfig::new()
+                .with_momentum(Some(
+                    burn::optim::momentum::MomentumConfig::new()
+                        .with_momentum(momentum)
+                        .with_dampening(d),
+                ))
+                .init(),
+        };
+        let value = |p: &Scalar| p.w.val().into_data().as_slice::<f32>().unwrap()[0];
+        (0..3)
+            .map(|_| {
+                let before = value(&p);
+                let grads = GradientsParams::from_grads(p.w.val().sum().backward(), &p);
+                p = opt.step(0.1, p.clone(), grads);
+                before - value(&p)
+            })
+            .collect()
+    }
+
+    /// DeepMimic's optimiser is TF's MomentumOptimizer, `v ← μ·v + g`: with a constant gradient
+    /// the steps are lr·(1, 1.9, 2.71). Negative control: burn's default dampening (0.1) gives
+    /// lr·(1, 1.8, 2.52).
+    #[test]
+    fn sgd_momentum_is_tensorflows_without_dampening() {
+        let close = |a: &[f32], b: [f32; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6);
+        let ours = steps(0.9, None);
+        assert!(close(&ours, [0.1, 0.19, 0.271]), "{ours:?}");
+        let damped = steps(0.9, Some(0.1));
+        assert!(close(&damped, [0.1, 0.18, 0.252]), "{damped:?}");
     }
 }

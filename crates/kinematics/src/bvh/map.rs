@@ -176,11 +176,19 @@ impl JointMap {
         } else {
             "Chest / LeftHip"
         };
-        let map = JointMap {
+        let mut map = JointMap {
             joints,
             tips,
             family: family.into(),
         };
+        // Tips are optional: one found by name but not below its joint is dropped, not an error.
+        let all_tips = std::mem::take(&mut map.tips);
+        for tip in all_tips {
+            map.tips.push(tip);
+            if map.check(bvh).is_err() {
+                map.tips.pop();
+            }
+        }
         map.check(bvh)?;
         Ok(map)
     }

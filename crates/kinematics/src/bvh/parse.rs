@@ -135,8 +135,12 @@ pub enum BvhError {
 /// beyond any real capture, and small enough that products of positions stay finite.
 pub const MAX_MAGNITUDE: f64 = 1e7;
 
-/// Most joints a hierarchy may have (deeper files are refused, not recursed into).
+/// Most joints a hierarchy may have.
 pub const MAX_JOINTS: usize = 1024;
+
+/// Deepest nesting of joints (real skeletons are under 20 deep); deeper files are refused before
+/// the parser recurses further.
+pub const MAX_DEPTH: usize = 64;
 
 struct Tokens<'a> {
     path: &'a Path,
@@ -179,8 +183,12 @@ impl<'a> Tokens<'a> {
         Some(t)
     }
 
-    /// The rest of the current line as one string (a joint name may hold spaces).
+    /// The rest of the current line as one string (a joint name may hold spaces; runs of
+    /// whitespace inside it become one space); `None`, consuming nothing, at the start of a line.
     fn rest_of_line(&mut self) -> Option<String> {
+        if self.word == 0 {
+            return None;
+        }
         let (_, words) = self.lines.get(self.line)?;
         let rest = words[self.word..].join(" ");
         self.line += 1;
@@ -245,12 +253,14 @@ impl Bvh {
 
     /// Parses BVH text; `path` only names the source in errors.
     pub fn parse(text: &str, path: &Path) -> Result<Bvh, BvhError> {
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text); // a byte-order mark
         let mut t = Tokens::new(text, path);
         t.expect("HIERARCHY")?;
         let mut joints = Vec::new();
         let mut num_channels = 0;
+        let root_line = t.line_no();
         t.expect("ROOT")?;
-        parse_joint(&mut t, None, &mut joints, &mut num_channels)?;
+        parse_joint(&mut t, root_line, None, 0, &mut joints, &mut num_channels)?;
         if t.peek().is_some_and(|tok| tok.eq_ignore_ascii_case("ROOT")) {
             return Err(BvhError::Invalid {
                 path: path.to_owned(),
@@ -274,11 +284,11 @@ impl Bvh {
         t.expect("Time:")?;
         let time_line = t.line_no();
         let frame_time_s = t.number("the frame time in seconds")?;
-        if !(frame_time_s > 1e-6 && frame_time_s <= 10.0) {
+        if !(frame_time_s > 1e-6 && frame_time_s <= 1.0) {
             return Err(BvhError::Invalid {
                 path: path.to_owned(),
                 line: time_line,
-                message: format!("Frame Time: expected seconds per frame in (1e-6, 10], found {frame_time_s}"),
+                message: format!("Frame Time: expected seconds per frame in (1e-6, 1], found {frame_time_s}"),
             });
         }
         let mut frames = Vec::new();
@@ -352,6 +362,21 @@ impl Bvh {
         (0..self.joints.len()).filter(move |&k| self.joints[k].parent == Some(j))
     }
 
+    /// Channel values of the rest pose: rotations zero, position channels at their joint's offset
+    /// (so that the rest pose is the offsets whether or not a joint has position channels).
+    #[must_use]
+    pub fn rest_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; self.num_channels];
+        for j in &self.joints {
+            for (k, &c) in j.channels.iter().enumerate() {
+                if !c.is_rotation() {
+                    v[j.first_channel + k] = j.offset[c.axis()];
+                }
+            }
+        }
+        v
+    }
+
     /// Joint `j`'s local transform `(rotation, translation)` in frame `values`: the rotation is the
     /// product of its rotation channels in file order, the translation its offset with position
     /// channels replacing their coordinates.
@@ -396,17 +421,34 @@ impl Bvh {
     }
 }
 
+/// Parses one joint whose `ROOT` / `JOINT` keyword (on `line`) was just read, `depth` joints below
+/// the root.
 fn parse_joint(
     t: &mut Tokens<'_>,
+    line: usize,
     parent: Option<usize>,
+    depth: usize,
     joints: &mut Vec<BvhJoint>,
     num_channels: &mut usize,
 ) -> Result<(), BvhError> {
-    let line = t.line_no();
-    let name = t
-        .rest_of_line()
-        .filter(|n| !n.is_empty() && n != "{")
-        .ok_or_else(|| t.syntax("a joint name on the same line", t.peek()))?;
+    let Some(name) = t.rest_of_line().filter(|n| n != "{") else {
+        return Err(BvhError::Syntax {
+            path: t.path.to_owned(),
+            line,
+            expected: "a joint name after ROOT or JOINT, on the same line".into(),
+            found: t.peek().map_or_else(
+                || "the end of the file".to_owned(),
+                |tok| format!("{tok:?} on the next line"),
+            ),
+        });
+    };
+    if depth > MAX_DEPTH {
+        return Err(BvhError::Invalid {
+            path: t.path.to_owned(),
+            line,
+            message: format!("joints nested more than {MAX_DEPTH} deep"),
+        });
+    }
     if joints.iter().any(|j: &BvhJoint| j.name == name) {
         return Err(BvhError::Invalid {
             path: t.path.to_owned(),
@@ -468,7 +510,9 @@ fn parse_joint(
         let line = t.line_no();
         match t.next() {
             Some("}") => return Ok(()),
-            Some(k) if k.eq_ignore_ascii_case("JOINT") => parse_joint(t, Some(index), joints, num_channels)?,
+            Some(k) if k.eq_ignore_ascii_case("JOINT") => {
+                parse_joint(t, line, Some(index), depth + 1, joints, num_channels)?;
+            }
             Some(k) if k.eq_ignore_ascii_case("End") => {
                 t.expect("Site")?;
                 t.expect("{")?;

@@ -8,8 +8,9 @@
 //! ```
 //!
 //! - `W_s` is the source joint's world rotation (so unmapped joints in between are folded in), and
-//!   `W_s(f)·W_s(rest)⁻¹` is how far it has turned since the rest pose (the all-zero channels, or a
-//!   chosen frame such as the T-pose that cgspeed's CMU files carry in frame 0).
+//!   `W_s(f)·W_s(rest)⁻¹` is how far it has turned since the rest pose (the offsets with every
+//!   rotation channel zero, or a chosen frame such as the T-pose that cgspeed's CMU files carry in
+//!   frame 0).
 //! - `M` converts axes: it takes the source's up (the coordinate axis nearest the rest pose's
 //!   hips-to-neck direction), right (the left-to-right hip line, made level) and forward
 //!   (up × right) onto humanoid3d's +y, +z and +x. Y-up and Z-up files alike need no flag.
@@ -44,7 +45,8 @@ use crate::skeleton::{JointKind, Skeleton};
 /// How to retarget.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RetargetOptions {
-    /// Frame whose pose is the source's rest pose; `None`: all channels zero (the offsets).
+    /// Frame whose pose is the source's rest pose; `None`: the offsets (rotation channels zero,
+    /// position channels at their offsets).
     pub rest_frame: Option<usize>,
     /// First source frame of the clip (`--skip`: drop a T-pose frame).
     pub first_frame: usize,
@@ -158,6 +160,9 @@ fn bone(target: &str) -> (DVec3, &'static [&'static str]) {
 /// Joints placed by their parent body's rotation alone (the start of each limb).
 const ATTACHED: [&str; 4] = ["right_hip", "left_hip", "right_shoulder", "left_shoulder"];
 
+/// Most frames a clip may have (about 1.9 hours at 30 Hz).
+const MAX_FRAMES: usize = 200_000;
+
 /// Farthest the root may be from the origin (m): beyond it, f32 positions lose the millimetres.
 const MAX_ROOT_M: f64 = 10_000.0;
 
@@ -177,7 +182,7 @@ pub fn retarget(
     };
     let n = bvh.frames.len();
     let end = o.end_frame.unwrap_or(n);
-    if end > n || o.first_frame + 2 > end {
+    if end > n || end.checked_sub(o.first_frame).is_none_or(|k| k < 2) {
         return Err(err(format!(
             "frames {}..{end}: expected at least 2 frames within the file's {n}",
             o.first_frame
@@ -197,8 +202,8 @@ pub fn retarget(
     let src = |t: &str| map.source(t).expect("every target is mapped");
 
     // ── Rest pose: body axes, M, bone directions, leg length ─────────────────────────────────────
-    let zeros = vec![0.0; bvh.num_channels];
-    let rest_values = o.rest_frame.map_or(&zeros, |r| &bvh.frames[r]);
+    let offsets = bvh.rest_values();
+    let rest_values = o.rest_frame.map_or(&offsets, |r| &bvh.frames[r]);
     let (mut rest_rot, mut rest_pos) = (Vec::new(), Vec::new());
     bvh.world_transforms(rest_values, &mut rest_rot, &mut rest_pos);
     let p = |t: &str| rest_pos[src(t)];
@@ -350,7 +355,14 @@ pub fn retarget(
 
     // ── Resample ─────────────────────────────────────────────────────────────────────────────────
     let duration_s = (end - o.first_frame - 1) as f64 * bvh.frame_time_s;
-    let count = (duration_s * o.rate_hz + 1e-9).floor() as usize + 1;
+    let count_f = (duration_s * o.rate_hz + 1e-9).floor() + 1.0;
+    if count_f > MAX_FRAMES as f64 {
+        return Err(err(format!(
+            "{duration_s:.0} s at {} Hz would be {count_f:.0} frames; at most {MAX_FRAMES} are written (trim with --skip / --end)",
+            o.rate_hz
+        )));
+    }
+    let count = count_f as usize;
     let mut out: Vec<Pose> = (0..count)
         .map(|k| {
             let u = k as f64 / o.rate_hz / bvh.frame_time_s;

@@ -253,7 +253,7 @@ mod tests {
         );
 
         // Paired by seed: (0.1/0.3 · 0.2/0.4 · 0.2/0.5)^(1/3) = (1/15)^(1/3).
-        assert_eq!(c.pairs, 3);
+        assert_eq!((c.pairs, c.common_seeds), (3, 3));
         assert!((c.paired.unwrap() - (1.0_f64 / 15.0).cbrt()).abs() < 1e-12);
         assert_eq!(c.censored, (false, false));
         // 0.9 sustained: baseline seed 3 ends at 0.9, 0.91 (not three in a row), censored at the
@@ -263,7 +263,7 @@ mod tests {
             sustained: true,
         };
         let c9 = clip.comparison("motion", sustained_09).unwrap();
-        assert_eq!((c9.censored, c9.pairs), ((false, true), 2));
+        assert_eq!((c9.censored, c9.pairs, c9.common_seeds), ((false, true), 2, 2));
 
         // 0.9 first: motion seed 3 has not got there, but it is still short of its budget, so it
         // has no value yet (the budget would be no bound on it) and is left out.

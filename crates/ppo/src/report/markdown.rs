@@ -141,7 +141,8 @@ pub fn render(summary: &ReportSummary) -> String {
          fixed seed); a ratio is an arm's mean over the baseline's, its interval from resampling both arms \
          independently. A ratio marked ≥ (≤) has censored values in the arm (the baseline), so it is a lower (upper) \
          bound; \"bounds only\" has them in both. *Paired by seed* is the geometric mean of the per-seed ratios over the seeds that \
-         reached the level in both arms (counted in brackets), its interval from resampling those seeds: \
+         reached the level in both arms (in brackets: how many, of the seeds both arms have; the seeds \
+         left out are those where an arm did not get there, so a small count hides failures), its interval from resampling those seeds: \
          it removes what a seed shares across arms, such as the machine it ran on. p is the two-sided Mann–Whitney U test of the per-seed values: exact (all splits of \
          the pooled values, ties by midranks) up to {} splits, else the normal approximation \
          with tie and continuity corrections. With fewer than 2 seeds an interval or p is shown as {DASH}.",
@@ -195,7 +196,7 @@ fn clip_section(s: &mut String, clip: &ClipSummary, baseline: &str) {
             "metric",
             "ratio to baseline [95 % CI]",
             "p (Mann–Whitney)",
-            "paired by seed [95 % CI] (seeds)",
+            "paired by seed [95 % CI] (seeds reached in both, of common)",
         ]);
         for c in &clip.comparisons {
             // With censored values (bounds) the ratio of means is a bound itself.
@@ -213,9 +214,10 @@ fn clip_section(s: &mut String, clip: &ClipSummary, baseline: &str) {
                 format!("{ratio} {}", interval(c.ci, |v| format!("{v:.2}"))),
                 p_value(c.p_value),
                 format!(
-                    "{paired} {} ({})",
+                    "{paired} {} ({} of {})",
                     interval(c.paired_ci, |v| format!("{v:.2}")),
-                    c.pairs
+                    c.pairs,
+                    c.common_seeds
                 ),
             ]);
         }

@@ -234,6 +234,9 @@ pub struct Comparison {
     pub paired_ci: Option<Interval>,
     /// Seeds in the pairing.
     pub pairs: usize,
+    /// Seeds with a value in both arms (censored or not): `pairs` of these reached the level in
+    /// both.
+    pub common_seeds: usize,
     /// Whether some of the arm's and of the baseline's values are censored (the level not reached,
     /// the value a bound): the ratio of means is then a lower bound, an upper bound, or neither.
     pub censored: (bool, bool),
@@ -252,14 +255,16 @@ impl Comparison {
                 .iter()
                 .any(|a| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c)));
         // Pairs: the same seed in both arms, reached (not censored) in both.
-        let (mut px, mut py) = (Vec::new(), Vec::new());
+        let (mut px, mut py, mut common_seeds) = (Vec::new(), Vec::new(), 0);
         if let (Some(a), Some(b)) = (arm.metric(metric), baseline.metric(metric)) {
+            common_seeds = a.seeds.iter().filter(|s| b.seeds.contains(s)).count();
             for (i, seed) in a.seeds.iter().enumerate() {
-                if let Some(j) = b.seeds.iter().position(|s| s == seed) {
-                    if !a.censored[i] && !b.censored[j] {
-                        px.push(a.values[i]);
-                        py.push(b.values[j]);
-                    }
+                if let Some(j) = b.seeds.iter().position(|s| s == seed)
+                    && !a.censored[i]
+                    && !b.censored[j]
+                {
+                    px.push(a.values[i]);
+                    py.push(b.values[j]);
                 }
             }
         }
@@ -277,6 +282,7 @@ impl Comparison {
                 paired,
                 paired_ci,
                 pairs: px.len(),
+                common_seeds,
                 censored,
             };
         }
@@ -289,6 +295,7 @@ impl Comparison {
             paired,
             paired_ci,
             pairs: px.len(),
+            common_seeds,
             censored,
         }
     }
