@@ -324,22 +324,25 @@ fn overlapped_training_is_the_same_on_one_thread_or_two_and_resumes_exactly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `log π(a|s)` of every sample of `rollout` under `actor`.
+fn log_probs_under(actor: &ppo::policy::Actor, rollout: &ppo::rollout::Rollout) -> Vec<f32> {
+    use burn::tensor::{Device, Tensor, TensorData};
+    let d = Device::default().autodiff();
+    let rows = rollout.len();
+    let x = Tensor::<2>::from_data(TensorData::new(rollout.obs.clone(), [rows, rollout.d_obs]), &d);
+    let a = Tensor::<2>::from_data(TensorData::new(rollout.actions.clone(), [rows, rollout.d_act]), &d);
+    let lp = ppo::policy::log_prob(actor.mean.forward(x), actor.log_std.val(), a);
+    lp.into_data().as_slice::<f32>().unwrap().to_vec()
+}
+
 #[test]
 fn with_overlap_the_learner_trains_on_data_from_the_policy_one_update_behind() {
-    use burn::tensor::{Device, Tensor, TensorData};
     let mut t = ppo::train::Trainer::new(overlapped(), PointEnv::new(4, 9));
     t.iteration().unwrap();
     let before = t.actor.clone();
     t.iteration().unwrap(); // learns on the rollout of iteration 1, collects the next with `before`
     let pending = t.pending.as_ref().unwrap();
-    let logp = |actor: &ppo::policy::Actor| -> Vec<f32> {
-        let d = Device::default().autodiff();
-        let rows = pending.len();
-        let x = Tensor::<2>::from_data(TensorData::new(pending.obs.clone(), [rows, pending.d_obs]), &d);
-        let a = Tensor::<2>::from_data(TensorData::new(pending.actions.clone(), [rows, pending.d_act]), &d);
-        let lp = ppo::policy::log_prob(actor.mean.forward(x), actor.log_std.val(), a);
-        lp.into_data().as_slice::<f32>().unwrap().to_vec()
-    };
+    let logp = |actor: &ppo::policy::Actor| log_probs_under(actor, pending);
     let worst = |lp: Vec<f32>| {
         lp.iter()
             .zip(&pending.logp)
@@ -918,7 +921,6 @@ fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_t
     // computed here from the stored and the current log-probabilities, and the weights reach the
     // loss (truncated at 1e-9, the actor barely moves; at 1 it moves).
     let probe = |clip: f32| {
-        use burn::tensor::{Device, Tensor, TensorData};
         let config = PpoConfig {
             behaviour_ratio_clip: clip,
             bound_loss_coef: 0.0,
@@ -928,12 +930,8 @@ fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_t
         t.iteration().unwrap();
         t.iteration().unwrap();
         let rollout = t.pending.take().unwrap(); // collected by the policy one update older than t's
-        let d = Device::default().autodiff();
         let rows = rollout.len();
-        let x = Tensor::<2>::from_data(TensorData::new(rollout.obs.clone(), [rows, rollout.d_obs]), &d);
-        let a = Tensor::<2>::from_data(TensorData::new(rollout.actions.clone(), [rows, rollout.d_act]), &d);
-        let lp = ppo::policy::log_prob(t.actor.mean.forward(x), t.actor.log_std.val(), a);
-        let lp = lp.into_data().as_slice::<f32>().unwrap().to_vec();
+        let lp = log_probs_under(&t.actor, &rollout);
         let ratio = lp
             .iter()
             .zip(&rollout.logp)

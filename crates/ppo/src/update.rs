@@ -25,10 +25,16 @@ pub fn clipped_surrogate(
     adv: Tensor<1>,
     clip_coef: f32,
 ) -> (Tensor<1>, Tensor<1>) {
-    let ratio = (logp - logp_old).exp();
+    let (terms, ratio) = clipped_terms(logp, logp_old, adv, clip_coef);
+    (terms.mean().neg(), ratio)
+}
+
+/// Per-sample `min(ρ·Â, clip(ρ, 1−ε, 1+ε)·Â)` with `ρ = exp(logp − logp_ref)`, and `ρ`.
+fn clipped_terms(logp: Tensor<1>, logp_ref: Tensor<1>, adv: Tensor<1>, clip_coef: f32) -> (Tensor<1>, Tensor<1>) {
+    let ratio = (logp - logp_ref).exp();
     let unclipped = ratio.clone() * adv.clone();
     let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
-    (unclipped.min_pair(clipped).mean().neg(), ratio)
+    (unclipped.min_pair(clipped), ratio)
 }
 
 /// The decoupled clipped surrogate (to minimise): the ratio is clipped around the proximal policy
@@ -44,10 +50,8 @@ pub fn decoupled_surrogate(
     adv: Tensor<1>,
     clip_coef: f32,
 ) -> (Tensor<1>, Tensor<1>) {
-    let ratio = (logp - logp_prox).exp();
-    let unclipped = ratio.clone() * adv.clone();
-    let clipped = ratio.clone().clamp(1.0 - clip_coef, 1.0 + clip_coef) * adv;
-    ((unclipped.min_pair(clipped) * weight).mean().neg(), ratio)
+    let (terms, ratio) = clipped_terms(logp, logp_prox, adv, clip_coef);
+    ((terms * weight).mean().neg(), ratio)
 }
 
 /// Bound loss on mean actions outside `[low, high]` (normalised units).

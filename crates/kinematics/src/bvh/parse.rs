@@ -142,6 +142,11 @@ pub const MAX_JOINTS: usize = 1024;
 /// the parser recurses further.
 pub const MAX_DEPTH: usize = 64;
 
+/// A token as an error shows it: quoted, or "the end of the file".
+fn found(token: Option<&str>) -> String {
+    token.map_or_else(|| "the end of the file".to_owned(), |t| format!("{t:?}"))
+}
+
 struct Tokens<'a> {
     path: &'a Path,
     lines: Vec<(usize, Vec<&'a str>)>,
@@ -196,12 +201,12 @@ impl<'a> Tokens<'a> {
         Some(rest)
     }
 
-    fn syntax(&self, expected: &str, found: Option<&str>) -> BvhError {
+    fn syntax(&self, expected: &str, token: Option<&str>) -> BvhError {
         BvhError::Syntax {
             path: self.path.to_owned(),
             line: self.line_no(),
             expected: expected.to_owned(),
-            found: found.map_or_else(|| "the end of the file".to_owned(), |t| format!("{t:?}")),
+            found: found(token),
         }
     }
 
@@ -213,7 +218,7 @@ impl<'a> Tokens<'a> {
                 path: self.path.to_owned(),
                 line,
                 expected: format!("{keyword:?}"),
-                found: other.map_or_else(|| "the end of the file".to_owned(), |t| format!("{t:?}")),
+                found: found(other),
             }),
         }
     }
@@ -227,7 +232,7 @@ impl<'a> Tokens<'a> {
                 path: self.path.to_owned(),
                 line,
                 expected: format!("{what} (a finite number of magnitude at most {MAX_MAGNITUDE:e})"),
-                found: t.map_or_else(|| "the end of the file".to_owned(), |t| format!("{t:?}")),
+                found: found(t),
             }),
         }
     }
@@ -484,7 +489,7 @@ fn parse_joint(
             path: t.path.to_owned(),
             line: count_line,
             expected: "a channel (Xposition, Yposition, Zposition, Xrotation, Yrotation or Zrotation)".into(),
-            found: tok.map_or_else(|| "the end of the file".to_owned(), |s| format!("{s:?}")),
+            found: found(tok),
         })?;
         if channels.contains(&c) {
             return Err(BvhError::Invalid {
@@ -533,7 +538,7 @@ fn parse_joint(
                     path: t.path.to_owned(),
                     line,
                     expected: "\"JOINT\", \"End Site\" or \"}\"".into(),
-                    found: other.map_or_else(|| "the end of the file".to_owned(), |s| format!("{s:?}")),
+                    found: found(other),
                 });
             }
         }

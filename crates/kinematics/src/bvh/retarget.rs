@@ -323,22 +323,18 @@ pub fn retarget(
                 kind => {
                     let parent = world[jt.parent.expect("non-root joints have parents").0];
                     let local = (parent.conjugate() * desired(name)).normalize();
-                    let local = if kind == JointKind::Revolute {
-                        let angle = f64::from(revolute_angle_rad(to_f32(local)));
-                        let hinge = DQuat::from_rotation_z(angle);
+                    let (local, written) = if kind == JointKind::Revolute {
+                        let angle = revolute_angle_rad(to_f32(local));
+                        let hinge = DQuat::from_rotation_z(f64::from(angle));
                         let k = hinges.iter().position(|h| h.0 == j).expect("humanoid3d's hinges");
                         let rest = (local * hinge.conjugate()).normalize();
                         dropped[k].push((2.0 * rest.w.abs().min(1.0).acos()).to_degrees());
-                        hinge
+                        (hinge, revolute_rotation(angle))
                     } else {
-                        local
+                        (local, to_f32(local))
                     };
                     world[j] = (parent * local).normalize();
-                    pose.joint_rot_local[j] = if kind == JointKind::Revolute {
-                        revolute_rotation(revolute_angle_rad(to_f32(local)))
-                    } else {
-                        to_f32(local)
-                    };
+                    pose.joint_rot_local[j] = written;
                 }
             }
         }

@@ -250,10 +250,6 @@ impl Comparison {
         let (x, y) = (values_of(arm), values_of(baseline));
         // Wall times censored at each run's own last wall time are bounds of different sizes: a
         // rank test or a ratio of means would order a short censored run before a real crossing.
-        let censored_wall = matches!(metric, Metric::WallTo { .. })
-            && [arm, baseline]
-                .iter()
-                .any(|a| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c)));
         // Pairs: the same seed in both arms, reached (not censored) in both.
         let (mut px, mut py, mut common_seeds) = (Vec::new(), Vec::new(), 0);
         if let (Some(a), Some(b)) = (arm.metric(metric), baseline.metric(metric)) {
@@ -270,6 +266,9 @@ impl Comparison {
         }
         let any_censored = |a: &ArmSummary| a.metric(metric).is_some_and(|m| m.censored.iter().any(|&c| c));
         let censored = (any_censored(arm), any_censored(baseline));
+        // Wall times censored at each run's own last wall time are bounds of different sizes: a
+        // rank test or a ratio of means would order a short censored run before a real crossing.
+        let censored_wall = matches!(metric, Metric::WallTo { .. }) && (censored.0 || censored.1);
         let paired = stats::paired_ratio(&px, &py);
         let paired_ci = stats::bootstrap_paired_ratio_ci(&px, &py, BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED);
         if censored_wall {
