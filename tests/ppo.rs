@@ -954,6 +954,7 @@ fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_t
             (&bounds.0, &bounds.1),
             &t.device,
             &mut shuffle,
+            &ppo::collective::Single,
         );
         let moved = values(&t.actor)
             .iter()
@@ -1050,4 +1051,84 @@ fn the_deepmimic_preset_carries_the_numbers_of_deepmimics_agent_file() {
     let c = cli.resolve().unwrap();
     assert_eq!((c.actor_lr, c.critic_lr), (5e-5, 0.01));
     assert!(ppo::cli::Cli::try_parse_from(["ppo", "--preset", "deepmimic", "--config", "x.toml"]).is_err());
+}
+
+/// Data-parallel training over an in-process group of 2 ranks (the logic `mpirun -n 2` runs, without
+/// MPI): both ranks end with bit-identical parameters and normaliser and the same job rows, which
+/// count both ranks' samples, while each rank's own figures differ (different data). Negative
+/// control: the same two ranks without the exchange (each alone, seeded as its rank) end with
+/// different parameters.
+#[test]
+fn ranks_of_a_group_train_one_model_on_different_data() {
+    use ppo::collective::threads::ThreadGroup;
+    use ppo::collective::{Collective, Traffic, rank_seed};
+    use std::sync::Arc;
+
+    /// Rank `0` of a run of one, seeded as rank `.0` of a larger one: a rank without the exchange.
+    struct Detached(usize);
+    impl Collective for Detached {
+        fn rank(&self) -> usize {
+            self.0
+        }
+        fn size(&self) -> usize {
+            1
+        }
+        fn sum_f32(&self, _: &mut [f32]) {}
+        fn sum_f64(&self, _: &mut [f64]) {}
+        fn all_gather_u64(&self, local: &[u64]) -> Vec<u64> {
+            local.to_vec()
+        }
+        fn abort(&self, code: i32) -> ! {
+            panic!("abort {code}")
+        }
+        fn traffic(&self) -> Traffic {
+            Traffic::default()
+        }
+    }
+    type Outcome = (u64, u64, Vec<ppo::train::IterationStats>, f32);
+    let train = |comm: Arc<dyn Collective>| -> Outcome {
+        let envs = PointEnv::new(4, rank_seed(9, comm.rank()));
+        let mut t = ppo::train::Trainer::new_parallel(small(), envs, comm);
+        let rows = (0..3).map(|_| t.iteration().unwrap().0).collect();
+        (
+            ppo::checkpoint::state_digest(&t),
+            t.samples,
+            rows,
+            t.rank_figures.train_return,
+        )
+    };
+    let both = |comms: Vec<Arc<dyn Collective>>| -> Vec<Outcome> {
+        std::thread::scope(|s| {
+            let hs: Vec<_> = comms.into_iter().map(|c| s.spawn(move || train(c))).collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        })
+    };
+    let group = both(
+        ThreadGroup::new(2)
+            .into_iter()
+            .map(|g| Arc::new(g) as Arc<dyn Collective>)
+            .collect(),
+    );
+    assert_eq!(group[0].0, group[1].0, "identical parameters and normaliser");
+    assert_eq!(group[0].1, 3 * 2 * 4 * 32, "samples count both ranks");
+    // (compared as text: the rows hold NaN reward terms, which `==` never matches)
+    assert_eq!(
+        format!("{:?}", group[0].2),
+        format!("{:?}", group[1].2),
+        "the same job rows on both ranks"
+    );
+    assert_ne!(group[0].3, group[1].3, "each rank's own return differs");
+    let job = group[0].2[2].train_return;
+    let (lo, hi) = (group[0].3.min(group[1].3), group[0].3.max(group[1].3));
+    assert!(
+        lo <= job + 1e-5 && job <= hi + 1e-5,
+        "job {job} lies between the ranks' {lo} and {hi}"
+    );
+
+    let alone = both(vec![Arc::new(Detached(0)), Arc::new(Detached(1))]);
+    assert_ne!(alone[0].0, alone[1].0, "without the exchange the ranks drift apart");
+    assert_ne!(alone[0].0, group[0].0, "rank 1's data changed the model");
+    // Rank 0 alone is the single-process run.
+    let single = train(Arc::new(ppo::collective::Single));
+    assert_eq!(single.0, alone[0].0);
 }

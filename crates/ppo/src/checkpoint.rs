@@ -14,9 +14,9 @@
 
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::store::ModuleRecord;
-use burn::tensor::Bytes;
+use burn::tensor::{Bytes, Tensor};
 use serde::{Deserialize, Serialize};
 
 use crate::config::PpoConfig;
@@ -46,6 +46,17 @@ pub enum CheckpointError {
         path: PathBuf,
         /// What is wrong.
         reason: String,
+    },
+    /// In a data-parallel run, a rank's network parameters or normaliser differ from rank 0's.
+    #[error(
+        "{path}: not written: rank {rank}'s network parameters or normaliser differ from rank 0's (state digest), \
+         so the ranks no longer train one model"
+    )]
+    RanksDiverged {
+        /// The checkpoint that was to be written.
+        path: PathBuf,
+        /// The first differing rank.
+        rank: usize,
     },
     /// The checkpoint does not fit this run (different network or environment sizes).
     #[error("{path}: does not match this run: {reason}")]
@@ -82,6 +93,66 @@ pub struct Header {
     pub sections: Vec<u64>,
     /// FNV-1a 64 of the payload.
     pub checksum: u64,
+    /// A data-parallel run's ranks, in rank order (absent for one process): each rank's RNG
+    /// positions (the fields above are rank 0's) and the digest of its networks, optimisers and
+    /// normaliser, which are equal on every rank.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranks: Option<Vec<RankState>>,
+}
+
+/// One rank's part of a data-parallel checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RankState {
+    /// Action-noise RNG position.
+    pub rng_word_pos: String,
+    /// Shuffling RNG position.
+    pub shuffle_rng_word_pos: String,
+    /// Environment RNG positions.
+    pub env_rng_word_pos: Vec<String>,
+    /// The rank's [`state_digest`] (parameters and normaliser), in hex.
+    pub state_digest: String,
+}
+
+/// This rank's RNG positions as 64-bit words (high, low for each 128-bit position): action noise,
+/// shuffling, then each environment.
+fn position_words<E: VecEnvironment>(trainer: &Trainer<E>) -> Vec<u64> {
+    let mut words = Vec::new();
+    let positions = [trainer.rng.get_word_pos(), trainer.shuffle_rng.get_word_pos()]
+        .into_iter()
+        .chain(trainer.envs.rng_positions());
+    for p in positions {
+        words.push((p >> 64) as u64);
+        words.push(p as u64);
+    }
+    words
+}
+
+struct ParameterBytes(Vec<u8>);
+
+impl ModuleVisitor for ParameterBytes {
+    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+        let data = param.val().into_data();
+        for v in data.as_slice::<f32>().expect("f32 parameters") {
+            self.0.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+}
+
+/// FNV-1a 64 of every parameter value of both networks (in module order) and of the normaliser:
+/// what every rank of a data-parallel run must hold alike. (Burn's records are not compared: they
+/// carry parameter ids, which Burn draws at random in each process.) Optimiser moments follow from
+/// the gradients, which every rank averages alike; a difference there shows in the parameters at
+/// the next step.
+#[must_use]
+pub fn state_digest<E: VecEnvironment>(trainer: &Trainer<E>) -> u64 {
+    let mut bytes = ParameterBytes(Vec::new());
+    trainer.actor.visit(&mut bytes);
+    trainer.critic.visit(&mut bytes);
+    bytes
+        .0
+        .extend_from_slice(&serde_json::to_vec(&trainer.normalizer).unwrap_or_default());
+    fnv1a(&bytes.0)
 }
 
 /// FNV-1a 64 of `bytes`: the checksum of the payload (in the header) and of the whole file (the
@@ -104,10 +175,44 @@ fn corrupt(path: &Path, reason: impl Into<String>) -> CheckpointError {
 }
 
 /// Writes `trainer`'s full state to `path` atomically.
+///
+/// In a data-parallel run every rank calls it: the ranks' RNG positions and state digests are
+/// gathered, a rank whose network parameters or normaliser differ from rank 0's is an error on
+/// every rank, and rank 0 writes the file.
 pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), CheckpointError> {
     let io = |source| CheckpointError::Io {
         path: path.to_owned(),
         source,
+    };
+    let comm = &*trainer.comm;
+    let ranks = if comm.size() > 1 {
+        let digest = state_digest(trainer);
+        if let Some(r) = comm.first_differing(digest) {
+            return Err(CheckpointError::RanksDiverged {
+                path: path.to_owned(),
+                rank: r,
+            });
+        }
+        let mut local = position_words(trainer);
+        local.push(digest);
+        let width = local.len();
+        let all = comm.all_gather_u64(&local);
+        if comm.rank() != 0 {
+            return Ok(());
+        }
+        let pos = |w: &[u64]| ((u128::from(w[0]) << 64) | u128::from(w[1])).to_string();
+        Some(
+            all.chunks_exact(width)
+                .map(|w| RankState {
+                    rng_word_pos: pos(&w[0..2]),
+                    shuffle_rng_word_pos: pos(&w[2..4]),
+                    env_rng_word_pos: w[4..width - 1].chunks_exact(2).map(pos).collect(),
+                    state_digest: format!("{:016x}", w[width - 1]),
+                })
+                .collect(),
+        )
+    } else {
+        None
     };
     let rec = |e: burn::store::RecordError| corrupt(path, format!("serialising: {e}"));
     let mut blobs: Vec<Vec<u8>> = vec![
@@ -134,6 +239,7 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
         dims: (trainer.envs.observation_len(), trainer.envs.action_len()),
         sections: blobs.iter().map(|b| b.len() as u64).collect(),
         checksum: fnv1a(&payload),
+        ranks,
     };
     let json = serde_json::to_vec(&header).map_err(|e| corrupt(path, e.to_string()))?;
     let mut out = Vec::with_capacity(MAGIC.len() + 8 + json.len() + payload.len());
@@ -309,12 +415,33 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
     };
     header.normalizer.check(dims.0).map_err(|e| bad("normalizer", e))?;
     let pos = |s: &str| s.parse::<u128>().map_err(|e| bad("rng position", e.to_string()));
-    let rng_pos = pos(&header.rng_word_pos)?;
-    let env_pos = header
-        .env_rng_word_pos
-        .iter()
-        .map(|s| pos(s))
-        .collect::<Result<Vec<_>, _>>()?;
+    let (size, rank) = (trainer.comm.size(), trainer.comm.rank());
+    let written_by = header.ranks.as_ref().map_or(1, Vec::len);
+    if written_by != size {
+        return Err(CheckpointError::Mismatch {
+            path: path.to_owned(),
+            reason: format!(
+                "written by a run of {written_by} rank(s), this run has {size}; resume it with the same number \
+                 (mpirun -n {written_by}{})",
+                if written_by == 1 { ", or without mpirun" } else { "" }
+            ),
+        });
+    }
+    // This rank's RNG positions: its entry in a data-parallel checkpoint, else the header's.
+    let (rng_word_pos, shuffle_word_pos, env_word_pos) = match &header.ranks {
+        Some(ranks) => (
+            &ranks[rank].rng_word_pos,
+            Some(ranks[rank].shuffle_rng_word_pos.as_str()),
+            &ranks[rank].env_rng_word_pos,
+        ),
+        None => (
+            &header.rng_word_pos,
+            header.shuffle_rng_word_pos.as_deref(),
+            &header.env_rng_word_pos,
+        ),
+    };
+    let rng_pos = pos(rng_word_pos)?;
+    let env_pos = env_word_pos.iter().map(|s| pos(s)).collect::<Result<Vec<_>, _>>()?;
     let expected = trainer.envs.rng_positions().len();
     if env_pos.len() != expected {
         return Err(CheckpointError::Mismatch {
@@ -325,7 +452,7 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
             ),
         });
     }
-    let shuffle_pos = header.shuffle_rng_word_pos.as_deref().map(pos).transpose()?;
+    let shuffle_pos = shuffle_word_pos.map(pos).transpose()?;
     let pending = match sections.get(4) {
         Some(bytes) => {
             let r = crate::rollout::Rollout::from_bytes(bytes).map_err(|e| corrupt(path, e))?;

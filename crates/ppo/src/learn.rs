@@ -15,6 +15,7 @@ use burn::tensor::Device;
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
+use crate::collective::{Collective, mean_gradients};
 use crate::config::PpoConfig;
 use crate::gae::compute_gae;
 use crate::policy::{Actor, Critic, log_prob};
@@ -58,6 +59,11 @@ pub struct UpdateStats {
     pub behaviour_truncated: f32,
     /// Seconds spent (values, GAE and the gradient steps).
     pub learn_s: f64,
+    /// Of `learn_s`, seconds spent averaging gradients over the ranks (0 with one rank).
+    pub gradient_exchange_s: f64,
+    /// Of `gradient_exchange_s`, seconds in the all-reduce itself (the rest is copying the
+    /// gradients out of and back into Burn's tensors).
+    pub gradient_allreduce_s: f64,
 }
 
 /// Rows per critic forward when valuing a rollout (large batches are 3× cheaper per row than one
@@ -66,6 +72,12 @@ const VALUE_BATCH: usize = 1024;
 
 /// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are
 /// the normalised action bounds `(low, high)` of the bound loss; `rng` shuffles the minibatches.
+///
+/// Data-parallel over the ranks of `comm` (each with its own rollout of the same size): the
+/// advantages are normalised with the mean and variance over all ranks' samples, and each gradient
+/// step averages both networks' gradients over the ranks before clipping and stepping, so every
+/// rank applies the same update ([`crate::collective`]). With one rank nothing is exchanged.
+#[allow(clippy::too_many_arguments)]
 pub fn update(
     nets: Networks<'_>,
     rollout: &Rollout,
@@ -74,6 +86,7 @@ pub fn update(
     bounds: (&[f32], &[f32]),
     device: &Device,
     rng: &mut ChaCha8Rng,
+    comm: &dyn Collective,
 ) -> UpdateStats {
     let started = Instant::now();
     let Networks {
@@ -151,8 +164,18 @@ pub fn update(
         &mut adv,
         &mut ret,
     );
-    let mean = adv.iter().sum::<f32>() / total as f32;
-    let var = adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / total as f32;
+    let (mean, var) = if comm.size() == 1 {
+        let mean = adv.iter().sum::<f32>() / total as f32;
+        (mean, adv.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / total as f32)
+    } else {
+        // Over every rank's samples (f64 sums, reduced in two passes like the single-rank case).
+        let mut s = [adv.iter().map(|&a| f64::from(a)).sum::<f64>(), total as f64];
+        comm.sum_f64(&mut s);
+        let mean = s[0] / s[1];
+        let mut v = [adv.iter().map(|&a| (f64::from(a) - mean).powi(2)).sum::<f64>()];
+        comm.sum_f64(&mut v);
+        (mean as f32, (v[0] / s[1]) as f32)
+    };
     let inv = 1.0 / (var.sqrt() + 1e-5);
     let adv_n: Vec<f32> = adv
         .iter()
@@ -180,6 +203,7 @@ pub fn update(
     );
     // The log-probabilities the ratio is taken against.
     let logp_ref = if decoupled { &logp_prox } else { &rollout.logp };
+    let (mut grad_buffer, mut comm_s, mut allreduce_s) = (Vec::new(), 0.0_f64, 0.0_f64);
     for _ in 0..c.update_epochs {
         for i in (1..total).rev() {
             let j = rng.random_range(0..=i);
@@ -222,15 +246,24 @@ pub fn update(
                 clipped_surrogate(lp, tensor1(&b_logp, device), tensor1(&b_adv, device), c.clip_coef)
             };
             let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
-            let mut grads = GradientsParams::from_grads(loss.backward(), &*actor);
-            clip_global_norm(&*actor, &mut grads, c.max_grad_norm);
-            *actor = actor_opt.step(c.actor_lr, actor.clone(), grads);
+            let mut actor_grads = GradientsParams::from_grads(loss.backward(), &*actor);
             // Critic.
             let v = critic.forward(x);
             let vl = value_loss(v, tensor1(&b_ret, device));
-            let mut grads = GradientsParams::from_grads(vl.backward(), &*critic);
-            clip_global_norm(&*critic, &mut grads, c.max_grad_norm);
-            *critic = critic_opt.step(c.critic_lr, critic.clone(), grads);
+            let mut critic_grads = GradientsParams::from_grads(vl.backward(), &*critic);
+            // Both networks' gradients averaged over the ranks (nothing with one), then each step.
+            let (exchange_s, reduce_s) = mean_gradients(
+                comm,
+                (&*actor, &mut actor_grads),
+                (&*critic, &mut critic_grads),
+                &mut grad_buffer,
+            );
+            comm_s += exchange_s;
+            allreduce_s += reduce_s;
+            clip_global_norm(&*actor, &mut actor_grads, c.max_grad_norm);
+            *actor = actor_opt.step(c.actor_lr, actor.clone(), actor_grads);
+            clip_global_norm(&*critic, &mut critic_grads, c.max_grad_norm);
+            *critic = critic_opt.step(c.critic_lr, critic.clone(), critic_grads);
             // Diagnostics.
             let r = to_vec(ratio.inner());
             kl_sum += r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32;
@@ -262,5 +295,7 @@ pub fn update(
             f32::NAN
         },
         learn_s: started.elapsed().as_secs_f64(),
+        gradient_exchange_s: comm_s,
+        gradient_allreduce_s: allreduce_s,
     }
 }

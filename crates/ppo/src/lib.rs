@@ -7,6 +7,8 @@
 //! - [`update`]: clipped surrogate, value and bound losses, global gradient-norm clipping.
 //! - [`normalizer`]: running observation statistics, frozen after a budget, phase kept fixed.
 //! - [`rollout`]: collecting a rollout under a frozen policy; [`learn`]: the PPO update on one.
+//! - [`collective`]: data-parallel training over N ranks (threads in tests, MPI with the `mpi`
+//!   feature): averaged gradients, shared advantage and observation statistics.
 //! - [`train`]: the loop, sequential or overlapped; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
 //!
@@ -30,6 +32,7 @@
 
 pub mod checkpoint;
 pub mod cli;
+pub mod collective;
 pub mod config;
 pub mod envs;
 pub mod evaluate;
@@ -39,6 +42,7 @@ pub mod learn;
 pub mod metrics;
 pub mod normalizer;
 pub mod policy;
+pub mod ranks;
 pub mod report;
 pub mod rollout;
 pub mod run;

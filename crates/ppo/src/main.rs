@@ -5,11 +5,30 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Parser;
 use ppo::cli::{Cli, Command};
-use ppo::run::{evaluate_run, plot_runs, resume_config, train_run};
+use ppo::collective::{Collective, Single};
+use ppo::run::{evaluate_run, plot_runs, resume_config, train_run_on};
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    let comm = match ranks() {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(cli, comm.clone()) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if comm.size() > 1 => {
+            // The other ranks would wait in their next collective call forever: end the job.
+            eprintln!(
+                "error on rank {} of {}: {e:#}\nrank {} is ending the job (MPI_Abort)",
+                comm.rank(),
+                comm.size(),
+                comm.rank()
+            );
+            comm.abort(2)
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
@@ -17,7 +36,49 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(cli: Cli) -> anyhow::Result<()> {
+/// The ranks of this run: MPI's world when started by an MPI launcher (with the `mpi` feature),
+/// else one process.
+#[cfg(feature = "mpi")]
+fn ranks() -> anyhow::Result<Arc<dyn Collective>> {
+    if !ppo::collective::mpi::launched_by_mpi() {
+        return Ok(Arc::new(Single));
+    }
+    let world = ppo::collective::mpi::MpiWorld::init().map_err(anyhow::Error::msg)?;
+    if world.size() > 1 {
+        // A panic on one rank (a bug) must not leave the others waiting: report it, end the job.
+        let (rank, size) = (world.rank(), world.size());
+        let default_hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            default_hook(info);
+            eprintln!("rank {rank} of {size} panicked; ending the job (MPI_Abort)");
+            ppo::collective::mpi::abort_world(3);
+        }));
+        eprintln!("rank {rank} of {size} on {}", world.processor_name());
+    }
+    Ok(Arc::new(world))
+}
+
+/// The ranks of this run: one process (this binary was built without the `mpi` feature, so an MPI
+/// launcher's N copies would each train alone into the same directory: refused).
+#[cfg(not(feature = "mpi"))]
+fn ranks() -> anyhow::Result<Arc<dyn Collective>> {
+    let launched = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
+        .iter()
+        .filter_map(|v| std::env::var(v).ok())
+        .any(|n| n.trim() != "1");
+    if launched {
+        anyhow::bail!(
+            "started by mpirun with several ranks, but this ppo was built without MPI: \
+             build it with `cargo build --release -p ppo --features mpi` (docs/scale-out.md)"
+        );
+    }
+    Ok(Arc::new(Single))
+}
+
+fn run(cli: Cli, comm: Arc<dyn Collective>) -> anyhow::Result<()> {
+    if comm.size() > 1 && (cli.command.is_some() || cli.eval.is_some()) {
+        anyhow::bail!("under mpirun, ppo only trains: run plot, report, experiment and --eval without mpirun");
+    }
     match &cli.command {
         Some(Command::Plot { runs, out, column }) => {
             plot_runs(runs, column, out)?;
@@ -70,8 +131,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             .build_global()?;
     }
     let stop = stop_on_ctrl_c()?;
-    eprintln!("run directory: {}", out.display());
-    train_run(config, &out, resume, &stop)
+    if comm.rank() == 0 {
+        eprintln!("run directory: {}", out.display());
+    }
+    train_run_on(config, &out, resume, &stop, comm)
 }
 
 /// A flag raised by the first Ctrl-C (runs finish their iteration and checkpoint); a second quits.

@@ -94,30 +94,7 @@ impl MetricsWriter {
     /// of later iterations (written before the process was killed, and about to be trained again)
     /// are dropped first, so every iteration appears once.
     pub fn open_resumed(dir: &Path, iteration: u64) -> std::io::Result<Self> {
-        let path = dir.join("metrics.csv");
-        if path.exists() {
-            let text = std::fs::read_to_string(&path)?;
-            let mut kept = String::with_capacity(text.len());
-            let mut dropped = false;
-            for (i, line) in text.split_inclusive('\n').enumerate() {
-                let later = i > 0
-                    && line
-                        .split(',')
-                        .next()
-                        .and_then(|c| c.trim().parse::<u64>().ok())
-                        .is_none_or(|it| it > iteration);
-                if later {
-                    dropped = true;
-                } else {
-                    kept.push_str(line);
-                }
-            }
-            if dropped {
-                let tmp = path.with_extension("csv.tmp");
-                std::fs::write(&tmp, kept)?;
-                std::fs::rename(&tmp, &path)?;
-            }
-        }
+        drop_rows_after(&dir.join("metrics.csv"), iteration)?;
         Self::open(dir)
     }
 
@@ -131,6 +108,36 @@ impl MetricsWriter {
         writeln!(self.file, "{}", row.join(","))?;
         self.file.flush()
     }
+}
+
+/// Drops the rows of a CSV file whose first cell is an iteration after `iteration` (or not a
+/// number), keeping the header: the rows a killed run wrote after its last checkpoint.
+pub(crate) fn drop_rows_after(path: &Path, iteration: u64) -> std::io::Result<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(path)?;
+    let mut kept = String::with_capacity(text.len());
+    let mut dropped = false;
+    for (i, line) in text.split_inclusive('\n').enumerate() {
+        let later = i > 0
+            && line
+                .split(',')
+                .next()
+                .and_then(|c| c.trim().parse::<u64>().ok())
+                .is_none_or(|it| it > iteration);
+        if later {
+            dropped = true;
+        } else {
+            kept.push_str(line);
+        }
+    }
+    if dropped {
+        let tmp = path.with_extension("csv.tmp");
+        std::fs::write(&tmp, kept)?;
+        std::fs::rename(&tmp, path)?;
+    }
+    Ok(())
 }
 
 /// A file written before the behaviour-weight columns existed gets them (empty in its rows);

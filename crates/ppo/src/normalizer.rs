@@ -110,6 +110,49 @@ impl Normalizer {
         self.count = total;
     }
 
+    /// [`Normalizer::update`] with every rank's rows: the batch mean and sum of squares are reduced
+    /// over the ranks of `comm` (in two reductions), so every rank ends with the statistics of all
+    /// ranks' observations, bit-identical. With one rank it is [`Normalizer::update`]. Every rank
+    /// must call it (the frozen check uses the shared count, so all ranks agree).
+    pub fn update_across(&mut self, rows: &[f32], comm: &dyn crate::collective::Collective) {
+        if comm.size() == 1 {
+            return self.update(rows);
+        }
+        let dim = self.mean.len();
+        if self.is_frozen() || dim == 0 {
+            return;
+        }
+        // [count, Σx_0 … Σx_{dim−1}]
+        let mut sums = vec![0.0_f64; dim + 1];
+        for row in rows.chunks_exact(dim) {
+            sums[0] += 1.0;
+            for (s, &x) in sums[1..].iter_mut().zip(row) {
+                *s += f64::from(x);
+            }
+        }
+        comm.sum_f64(&mut sums);
+        let n = sums[0];
+        if n == 0.0 {
+            return;
+        }
+        let batch_mean: Vec<f64> = sums[1..].iter().map(|s| s / n).collect();
+        let mut batch_m2 = vec![0.0_f64; dim];
+        for row in rows.chunks_exact(dim) {
+            for ((s, &x), m) in batch_m2.iter_mut().zip(row).zip(&batch_mean) {
+                let d = f64::from(x) - m;
+                *s += d * d;
+            }
+        }
+        comm.sum_f64(&mut batch_m2);
+        let total = self.count + n;
+        for i in 0..dim {
+            let delta = batch_mean[i] - self.mean[i];
+            self.mean[i] += delta * n / total;
+            self.m2[i] += batch_m2[i] + delta * delta * self.count * n / total;
+        }
+        self.count = total;
+    }
+
     /// Normalises rows in place.
     pub fn apply(&self, rows: &mut [f32]) {
         let dim = self.mean.len();
@@ -158,6 +201,45 @@ mod tests {
         let before = frozen.clone();
         frozen.update(&data[100..]);
         assert_eq!(before, frozen);
+    }
+
+    /// Two ranks with different halves of the data end with the statistics of all of it, the same
+    /// on both. Negative control: each rank's own update does not.
+    #[test]
+    fn ranks_that_update_across_hold_the_statistics_of_all_ranks_rows() {
+        let data: Vec<f32> = (0..400)
+            .map(|i| ((i * 37) % 101) as f32 * 0.1 + (i / 200) as f32)
+            .collect();
+        let mut whole = Normalizer::new(2, 10_000, vec![]);
+        whole.update(&data);
+        use crate::collective::Collective;
+        let group = crate::collective::threads::ThreadGroup::new(2);
+        let ranks: Vec<(Normalizer, Normalizer)> = std::thread::scope(|s| {
+            let hs: Vec<_> = group
+                .iter()
+                .map(|g| {
+                    let mine = &data[g.rank() * 200..(g.rank() + 1) * 200];
+                    s.spawn(move || {
+                        let (mut across, mut alone) =
+                            (Normalizer::new(2, 10_000, vec![]), Normalizer::new(2, 10_000, vec![]));
+                        across.update_across(mine, g);
+                        alone.update(mine);
+                        (across, alone)
+                    })
+                })
+                .collect();
+            hs.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        assert_eq!(ranks[0].0, ranks[1].0, "both ranks hold the same bits");
+        assert_eq!(ranks[0].0.count(), 200);
+        for i in 0..2 {
+            assert!((ranks[0].0.mean[i] - whole.mean[i]).abs() < 1e-12);
+            assert!((ranks[0].0.m2[i] - whole.m2[i]).abs() < 1e-9 * whole.m2[i]);
+            assert!(
+                (ranks[0].1.mean[i] - whole.mean[i]).abs() > 0.4,
+                "each half alone differs"
+            );
+        }
     }
 
     #[test]

@@ -12,10 +12,12 @@ use reward::{Preset, RewardConfig};
 use sim::EnvConfig;
 
 use crate::checkpoint;
+use crate::collective::{Collective, Single, rank_seed};
 use crate::config::PpoConfig;
 use crate::envs::{ImitationVecEnv, VecEnvironment};
 use crate::evaluate::{Evaluation, evaluate};
 use crate::metrics::{COLUMNS, MetricsWriter, read_column, svg_plot};
+use crate::ranks::RanksLog;
 use crate::train::Trainer;
 
 /// File name of a run's checkpoint.
@@ -93,6 +95,15 @@ fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
 
 /// Builds a trainer for `config` on its clip.
 pub fn build_trainer(config: &PpoConfig) -> anyhow::Result<(Trainer<ImitationVecEnv>, Arc<Skeleton>, Arc<Clip>)> {
+    build_trainer_on(config, Arc::new(Single))
+}
+
+/// Builds one rank's trainer of a data-parallel run: its environments are seeded with
+/// [`rank_seed`] (rank 0 keeps the run seed).
+pub fn build_trainer_on(
+    config: &PpoConfig,
+    comm: Arc<dyn Collective>,
+) -> anyhow::Result<(Trainer<ImitationVecEnv>, Arc<Skeleton>, Arc<Clip>)> {
     config.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
     let (skeleton, clip) = load_clip(config)?;
     let envs = ImitationVecEnv::new(
@@ -100,9 +111,9 @@ pub fn build_trainer(config: &PpoConfig) -> anyhow::Result<(Trainer<ImitationVec
         clip.clone(),
         &env_config(config),
         config.num_envs,
-        config.seed,
+        rank_seed(config.seed, comm.rank()),
     )?;
-    Ok((Trainer::new(config.clone(), envs), skeleton, clip))
+    Ok((Trainer::new_parallel(config.clone(), envs, comm), skeleton, clip))
 }
 
 /// DeepMimic's episode-length curriculum: 0.5 s → 20 s as `(samples / anneal)⁴`.
@@ -141,11 +152,27 @@ pub fn resume_config(out: &Path, samples: Option<u64>) -> anyhow::Result<PpoConf
 /// [`resume_config`]) until the sample budget or until `stop` is raised; checkpoints at the end
 /// either way.
 pub fn train_run(config: PpoConfig, out: &Path, resume: bool, stop: &AtomicBool) -> anyhow::Result<()> {
-    let bar = ProgressBar::new(config.samples);
+    train_run_on(config, out, resume, stop, Arc::new(Single))
+}
+
+/// [`train_run`] as one rank of a data-parallel run (every rank calls it with the same
+/// arguments; rank 0 shows the progress bar and writes the run directory).
+pub fn train_run_on(
+    config: PpoConfig,
+    out: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    comm: Arc<dyn Collective>,
+) -> anyhow::Result<()> {
+    let bar = if comm.rank() == 0 {
+        ProgressBar::new(config.samples)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(ProgressStyle::with_template(
         "{bar:30} {human_pos}/{human_len} samples  {per_sec}  ETA {eta}  {msg}",
     )?);
-    train_run_with_progress(config, out, resume, stop, &bar)
+    train_loop(config, out, resume, stop, &bar, comm)
 }
 
 /// [`train_run`] reporting on a given progress bar (its length is set to the budget).
@@ -156,35 +183,69 @@ pub fn train_run_with_progress(
     stop: &AtomicBool,
     bar: &ProgressBar,
 ) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    train_loop(config, out, resume, stop, bar, Arc::new(Single))
+}
+
+fn train_loop(
+    config: PpoConfig,
+    out: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+    comm: Arc<dyn Collective>,
+) -> anyhow::Result<()> {
+    let lead = comm.rank() == 0;
+    let parallel = comm.size() > 1;
+    if parallel {
+        if config.overlap {
+            bail!("overlap is not supported in a data-parallel run (mpirun -n > 1); leave it off");
+        }
+        // Every rank must train the same configuration (the same flags, files and binary).
+        let digest = checkpoint::fnv1a(&serde_json::to_vec(&config)?);
+        if let Some(r) = comm.first_differing(digest) {
+            bail!("rank {r}'s configuration differs from rank 0's: give every rank the same flags and files");
+        }
+    }
+    if lead {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    }
     let ckpt = out.join(CHECKPOINT);
-    if !resume && ckpt.exists() {
+    if lead && !resume && ckpt.exists() {
         bail!(
             "{} already holds a run; pass --resume {} to continue it, or choose another --out",
             out.display(),
             out.display()
         );
     }
-    let (mut trainer, skeleton, clip) = build_trainer(&config)?;
+    let (mut trainer, skeleton, clip) = build_trainer_on(&config, comm.clone())?;
     if resume {
         checkpoint::restore(&mut trainer, &ckpt)?;
-        if trainer.samples < config.samples {
+        if lead && trainer.samples < config.samples {
             // An extended budget: the final evaluation of the shorter run no longer describes it.
             let _ = std::fs::remove_file(out.join(EVALUATION));
         }
     }
-    std::fs::write(out.join("config.json"), serde_json::to_string_pretty(&config)?)?;
-    let mut metrics = if resume {
-        MetricsWriter::open_resumed(out, trainer.iteration)?
+    let mut metrics = if !lead {
+        None
     } else {
-        MetricsWriter::open(out)?
+        std::fs::write(out.join("config.json"), serde_json::to_string_pretty(&config)?)?;
+        Some(if resume {
+            MetricsWriter::open_resumed(out, trainer.iteration)?
+        } else {
+            MetricsWriter::open(out)?
+        })
+    };
+    let mut ranks_log = if parallel {
+        Some(RanksLog::open(out, &*comm, resume.then_some(trainer.iteration))?)
+    } else {
+        None
     };
     bar.set_length(config.samples);
     bar.set_position(trainer.samples);
     let started = std::time::Instant::now();
     let start_samples = trainer.samples;
     // Wall time continues across resumes (samples/s is this session's).
-    let wall_offset = if resume {
+    let wall_offset = if resume && lead {
         read_column(&out.join("metrics.csv"), "wall_s")
             .ok()
             .and_then(|v| v.last().map(|p| p.1))
@@ -193,7 +254,8 @@ pub fn train_run_with_progress(
         0.0
     };
     let mut last_test = f64::NAN;
-    while trainer.samples < config.samples && !stop.load(Ordering::SeqCst) {
+    // Every rank stops at the same iteration: a Ctrl-C seen by any rank stops them all.
+    while trainer.samples < config.samples && !comm.any(stop.load(Ordering::SeqCst)) {
         if config.curriculum {
             trainer.envs.set_time_limit_s(curriculum_time_limit_s(
                 trainer.samples,
@@ -201,10 +263,19 @@ pub fn train_run_with_progress(
                 config.test_episode_s,
             ));
         }
+        let iteration_started = std::time::Instant::now();
         let (s, _) = trainer.iteration()?;
+        if let Some(log) = &mut ranks_log {
+            log.record(
+                &*comm,
+                trainer.iteration,
+                &trainer.rank_figures,
+                iteration_started.elapsed().as_secs_f64(),
+            )?;
+        }
         let terms = s.reward_terms;
         let mut test = [f64::NAN; 5];
-        if config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
+        if lead && config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
             let e = evaluate_trainer(&trainer, &skeleton, &clip, config.test_episodes)?;
             test = [
                 e.mean_return,
@@ -256,7 +327,9 @@ pub fn train_run_with_progress(
             f64::from(s.behaviour_truncated),
         ];
         assert_eq!(row.len(), COLUMNS.len(), "a metrics row per column");
-        metrics.write(&row)?;
+        if let Some(m) = &mut metrics {
+            m.write(&row)?;
+        }
         bar.set_position(trainer.samples);
         bar.set_message(format!(
             "return {:.1}  reward/step {:.3}  test {:.3}",
@@ -264,10 +337,15 @@ pub fn train_run_with_progress(
         ));
         if trainer.iteration % config.checkpoint_every as u64 == 0 {
             checkpoint::save(&trainer, &ckpt)?;
-            write_plot(out)?;
+            if lead {
+                write_plot(out)?;
+            }
         }
     }
     checkpoint::save(&trainer, &ckpt)?;
+    if !lead {
+        return Ok(());
+    }
     write_plot(out)?;
     let finished = trainer.samples >= config.samples;
     if finished && config.final_episodes > 0 && !out.join(EVALUATION).exists() {

@@ -12,7 +12,9 @@ use burn::optim::{AdamConfig, ModuleOptimizer, SgdConfig, momentum::MomentumConf
 use burn::tensor::Device;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::sync::Arc;
 
+use crate::collective::{Collective, Single, Traffic, rank_seed};
 use crate::config::{OptimizerConfig, PpoConfig};
 use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
 use crate::learn::{Networks, UpdateStats, update};
@@ -89,6 +91,28 @@ pub struct IterationStats {
     pub behaviour_truncated: f32,
 }
 
+/// One rank's own figures of its last iteration (a row of `ranks.csv` in a data-parallel run; the
+/// [`IterationStats`] row holds the job's figures).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RankFigures {
+    /// Samples this rank collected.
+    pub samples: u64,
+    /// Mean return of this rank's segments.
+    pub train_return: f32,
+    /// Seconds simulating.
+    pub sim_s: f64,
+    /// Seconds in rollout inference.
+    pub inference_s: f64,
+    /// Seconds learning (including the gradient exchange).
+    pub learn_s: f64,
+    /// Of `learn_s`, seconds flattening, averaging and restoring gradients.
+    pub gradient_exchange_s: f64,
+    /// Of `gradient_exchange_s`, seconds in the all-reduce itself.
+    pub gradient_allreduce_s: f64,
+    /// This rank's traffic in the iteration (every collective: gradients, statistics).
+    pub traffic: Traffic,
+}
+
 /// All state of a run that a checkpoint must carry.
 pub struct Trainer<E: VecEnvironment> {
     /// The configuration.
@@ -119,6 +143,10 @@ pub struct Trainer<E: VecEnvironment> {
     pub iteration: u64,
     /// Value normalisation.
     pub value: ValueScale,
+    /// The ranks this trainer learns with ([`Single`] for one process).
+    pub comm: Arc<dyn Collective>,
+    /// This rank's figures of the last iteration.
+    pub rank_figures: RankFigures,
     low: Vec<f32>,
     high: Vec<f32>,
 }
@@ -140,8 +168,15 @@ fn optimizer(kind: OptimizerConfig) -> ModuleOptimizer {
 }
 
 impl<E: VecEnvironment> Trainer<E> {
-    /// A fresh run.
+    /// A fresh run in one process.
     pub fn new(config: PpoConfig, envs: E) -> Self {
+        Self::new_parallel(config, envs, Arc::new(Single))
+    }
+
+    /// A fresh run as one rank of `comm`: the networks start from the run seed on every rank, the
+    /// action noise and shuffling from [`rank_seed`] (build `envs` with it too). With one rank this
+    /// is [`Trainer::new`].
+    pub fn new_parallel(config: PpoConfig, envs: E, comm: Arc<dyn Collective>) -> Self {
         let device = Device::default().autodiff();
         device.seed(config.seed);
         let (d_obs, d_act) = (envs.observation_len(), envs.action_len());
@@ -159,9 +194,10 @@ impl<E: VecEnvironment> Trainer<E> {
         );
         let critic = critic(d_obs, &config.hidden, &device, &mut init_rng);
         let normalizer = Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
-        let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let own_seed = rank_seed(config.seed, comm.rank());
+        let mut rng = ChaCha8Rng::seed_from_u64(own_seed);
         rng.set_stream(u64::MAX);
-        let mut shuffle_rng = ChaCha8Rng::seed_from_u64(config.seed);
+        let mut shuffle_rng = ChaCha8Rng::seed_from_u64(own_seed);
         shuffle_rng.set_stream(u64::MAX - 2);
         let (low, high) = envs.action_bounds();
         let v_max = 1.0 / (1.0 - config.gamma);
@@ -183,6 +219,8 @@ impl<E: VecEnvironment> Trainer<E> {
                 offset: 0.5 * v_max,
                 scale: 0.5 * v_max,
             },
+            comm,
+            rank_figures: RankFigures::default(),
             low,
             high,
         }
@@ -204,8 +242,16 @@ impl<E: VecEnvironment> Trainer<E> {
     ///
     /// Either way the row describes the rollout learned on (its segments, rewards, simulation and
     /// inference time) and the update (losses, learning time); `samples` counts learned samples.
+    ///
+    /// In a data-parallel run every rank calls it together; the row then describes all ranks'
+    /// rollouts (segment figures over all segments, losses and timings averaged over ranks),
+    /// `samples` counts every rank's, and [`Trainer::rank_figures`] holds this rank's own.
     pub fn iteration(&mut self) -> anyhow::Result<(IterationStats, Vec<EpisodeStats>)> {
+        let traffic_before = self.comm.traffic();
         let (rollout, u) = if self.config.overlap {
+            if self.comm.size() > 1 {
+                anyhow::bail!("overlap is not supported in a data-parallel run; set overlap = false");
+            }
             let rollout = match self.pending.take() {
                 Some(r) => r,
                 None => self.collect_now()?,
@@ -240,6 +286,7 @@ impl<E: VecEnvironment> Trainer<E> {
                         bounds,
                         &self.device,
                         &mut self.shuffle_rng,
+                        &Single,
                     )
                 },
             );
@@ -262,12 +309,103 @@ impl<E: VecEnvironment> Trainer<E> {
                 (&self.low, &self.high),
                 &self.device,
                 &mut self.rng,
+                &*self.comm,
             );
             (rollout, u)
         };
-        self.samples += rollout.len() as u64;
+        self.samples += (rollout.len() * self.comm.size()) as u64;
         self.iteration += 1;
-        Ok((self.stats(&rollout, u), rollout.segments))
+        let segments = &rollout.segments;
+        self.rank_figures = RankFigures {
+            samples: rollout.len() as u64,
+            train_return: segments.iter().map(|e| e.return_).sum::<f32>() / segments.len().max(1) as f32,
+            sim_s: rollout.sim_s,
+            inference_s: rollout.inference_s,
+            learn_s: u.learn_s,
+            gradient_exchange_s: u.gradient_exchange_s,
+            gradient_allreduce_s: u.gradient_allreduce_s,
+            traffic: Traffic::default(),
+        };
+        let stats = self.stats(&rollout, u);
+        let stats = self.reduce_stats(stats, &rollout);
+        self.rank_figures.traffic = self.comm.traffic().since(traffic_before);
+        Ok((stats, rollout.segments))
+    }
+
+    /// The job's row from this rank's: sums over every rank's segments and samples, means over
+    /// ranks of the losses and timings. The identity with one rank.
+    fn reduce_stats(&self, s: IterationStats, rollout: &Rollout) -> IterationStats {
+        if self.comm.size() == 1 {
+            return s;
+        }
+        let segs = &rollout.segments;
+        let count = |end: SegmentEnd| segs.iter().filter(|e| e.end == end).count() as f64;
+        let t = s.reward_terms.map(f64::from);
+        let mut v = [
+            segs.len() as f64,
+            segs.iter().map(|e| f64::from(e.return_)).sum(),
+            segs.iter().map(|e| e.length as f64).sum(),
+            count(SegmentEnd::Fell),
+            count(SegmentEnd::Diverged),
+            count(SegmentEnd::ClipEnded),
+            count(SegmentEnd::TimeLimit),
+            count(SegmentEnd::Truncated),
+            rollout.rewards.iter().map(|&r| f64::from(r)).sum(),
+            rollout.len() as f64,
+            t[0],
+            t[1],
+            t[2],
+            t[3],
+            t[4],
+            t[5],
+            f64::from(s.policy_loss),
+            f64::from(s.value_loss),
+            f64::from(s.approx_kl),
+            f64::from(s.clip_fraction),
+            f64::from(s.action_std),
+            f64::from(s.behaviour_weight),
+            f64::from(s.behaviour_truncated),
+            s.sim_s,
+            s.inference_s,
+            s.learn_s,
+        ];
+        self.comm.sum_f64(&mut v);
+        let ranks = self.comm.size() as f64;
+        let segments = v[0].max(1.0);
+        let per_segment = |x: f64| (x / segments) as f32;
+        let per_rank = |x: f64| (x / ranks) as f32;
+        let episode_length = per_segment(v[2]);
+        IterationStats {
+            segments: v[0] as usize,
+            train_return: per_segment(v[1]),
+            episode_length,
+            survival_s: episode_length * self.envs.control_period_s() as f32,
+            fall_fraction: per_segment(v[3]),
+            diverged_fraction: per_segment(v[4]),
+            clip_end_fraction: per_segment(v[5]),
+            time_limit_fraction: per_segment(v[6]),
+            truncated_fraction: per_segment(v[7]),
+            mean_reward: (v[8] / v[9].max(1.0)) as f32,
+            reward_terms: [
+                per_rank(v[10]),
+                per_rank(v[11]),
+                per_rank(v[12]),
+                per_rank(v[13]),
+                per_rank(v[14]),
+                per_rank(v[15]),
+            ],
+            policy_loss: per_rank(v[16]),
+            value_loss: per_rank(v[17]),
+            approx_kl: per_rank(v[18]),
+            clip_fraction: per_rank(v[19]),
+            action_std: per_rank(v[20]),
+            behaviour_weight: per_rank(v[21]),
+            behaviour_truncated: per_rank(v[22]),
+            sim_s: v[23] / ranks,
+            inference_s: v[24] / ranks,
+            learn_s: v[25] / ranks,
+            ..s
+        }
     }
 
     /// Collects a rollout with the current policy and adds its observations to the normaliser.
@@ -284,7 +422,7 @@ impl<E: VecEnvironment> Trainer<E> {
             &mut self.rng,
             self.config.num_steps,
         )?;
-        self.normalizer.update(&obs_raw);
+        self.normalizer.update_across(&obs_raw, &*self.comm);
         Ok(rollout)
     }
 
