@@ -22,8 +22,8 @@
 //!   gradients, f32), each a copy out of and back into Burn's tensors (`c`, measured here) and a
 //!   reduce-scatter plus all-gather (Rabenseifner: `2·log₂N` messages of latency `α` and
 //!   `2·(N−1)/N · B` bytes at bandwidth `β` per rank);
-//! - `K` small reductions per iteration (normaliser, advantages, the job's row, the stop flag,
-//!   `ranks.csv`), latency-bound.
+//! - `K` small reductions per iteration (normaliser 2, advantages 2, the job's row, the stop flag,
+//!   `ranks.csv`'s gather: 7, and 2 more at each checkpoint, left out), latency-bound.
 //!
 //! Throughput is `N · samples_per_rank / t(N)`, efficiency its ratio to `N · samples_per_rank /
 //! t_rank`. Networks: 10 Gb/s Ethernet with TCP (α = 25 µs,
@@ -243,7 +243,9 @@ fn main() {
     // The model.
     let b = gradient_bytes();
     let g = (SAMPLES_PER_RANK_ITERATION / 256) as f64; // 1 epoch × 16 minibatches of 256
-    let k = (calls - g).max(0.0);
+    // The calls inside the iteration (normaliser, advantages, the job's row) plus the stop flag and
+    // the ranks.csv gather, which the loop makes outside it.
+    let k = (calls - g).max(0.0) + 2.0;
     let copy_s = (exchange_s - allreduce_s) / g;
     // Every rank waits for the slowest: the mean wait is E[max] − mean of N iteration times, which
     // for normal spread is σ·e(N) (e(2) = 1/√π = 0.564, e(8) = 1.42, e(64) = 2.35, e(512) = 3.05).

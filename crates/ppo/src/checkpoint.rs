@@ -25,6 +25,9 @@ use crate::normalizer::Normalizer;
 use crate::train::Trainer;
 
 const MAGIC: &[u8] = b"MIMIC-CHECKPOINT 2\n";
+/// Version 3 is version 2 with a data-parallel run's `ranks` in the header: a binary from before
+/// data-parallel runs refuses it instead of resuming it as one process.
+const MAGIC_V3: &[u8] = b"MIMIC-CHECKPOINT 3\n";
 const MAGIC_V1: &[u8] = b"MIMIC-CHECKPOINT 1\n";
 
 /// A checkpoint that cannot be read or written.
@@ -94,8 +97,8 @@ pub struct Header {
     /// FNV-1a 64 of the payload.
     pub checksum: u64,
     /// A data-parallel run's ranks, in rank order (absent for one process): each rank's RNG
-    /// positions (the fields above are rank 0's) and the digest of its networks, optimisers and
-    /// normaliser, which are equal on every rank.
+    /// positions (the fields above are rank 0's) and the digest of its parameters and normaliser
+    /// ([`state_digest`]), which are equal on every rank.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ranks: Option<Vec<RankState>>,
 }
@@ -243,7 +246,7 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
     };
     let json = serde_json::to_vec(&header).map_err(|e| corrupt(path, e.to_string()))?;
     let mut out = Vec::with_capacity(MAGIC.len() + 8 + json.len() + payload.len());
-    out.extend_from_slice(MAGIC);
+    out.extend_from_slice(if header.ranks.is_some() { MAGIC_V3 } else { MAGIC });
     out.extend_from_slice(&(json.len() as u64).to_le_bytes());
     out.extend_from_slice(&json);
     out.extend_from_slice(&payload);
@@ -293,7 +296,7 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
         path: path.to_owned(),
         source,
     })?;
-    let rest = if data.starts_with(MAGIC) {
+    let rest = if data.starts_with(MAGIC) || data.starts_with(MAGIC_V3) {
         if data.len() < MAGIC.len() + 8 {
             return Err(corrupt(path, "truncated before the header length"));
         }
@@ -351,8 +354,24 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
     Ok((header, sections))
 }
 
-/// Restores `trainer` (built with the checkpoint's config) from `path`.
+/// Restores `trainer` (built with the checkpoint's config) from `path`, to resume training: a
+/// data-parallel checkpoint needs as many ranks as wrote it, each taking its own RNG positions.
 pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Result<Header, CheckpointError> {
+    restore_as(trainer, path, false)
+}
+
+/// Restores the policy of any checkpoint into a one-process `trainer`, for evaluation and viewing:
+/// a data-parallel checkpoint gives its (shared) networks and normaliser and rank 0's RNG positions,
+/// so the trainer is rank 0 as it was, though training on from it alone would not be the run.
+pub fn restore_policy<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Result<Header, CheckpointError> {
+    restore_as(trainer, path, true)
+}
+
+fn restore_as<E: VecEnvironment>(
+    trainer: &mut Trainer<E>,
+    path: &Path,
+    any_ranks: bool,
+) -> Result<Header, CheckpointError> {
     let (header, sections) = read(path)?;
     let dims = (trainer.envs.observation_len(), trainer.envs.action_len());
     if header.dims != dims {
@@ -417,7 +436,7 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
     let pos = |s: &str| s.parse::<u128>().map_err(|e| bad("rng position", e.to_string()));
     let (size, rank) = (trainer.comm.size(), trainer.comm.rank());
     let written_by = header.ranks.as_ref().map_or(1, Vec::len);
-    if written_by != size {
+    if written_by != size && !(any_ranks && size == 1) {
         return Err(CheckpointError::Mismatch {
             path: path.to_owned(),
             reason: format!(
@@ -429,12 +448,12 @@ pub fn restore<E: VecEnvironment>(trainer: &mut Trainer<E>, path: &Path) -> Resu
     }
     // This rank's RNG positions: its entry in a data-parallel checkpoint, else the header's.
     let (rng_word_pos, shuffle_word_pos, env_word_pos) = match &header.ranks {
-        Some(ranks) => (
+        Some(ranks) if written_by == size => (
             &ranks[rank].rng_word_pos,
             Some(ranks[rank].shuffle_rng_word_pos.as_str()),
             &ranks[rank].env_rng_word_pos,
         ),
-        None => (
+        _ => (
             &header.rng_word_pos,
             header.shuffle_rng_word_pos.as_deref(),
             &header.env_rng_word_pos,

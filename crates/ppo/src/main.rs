@@ -40,7 +40,7 @@ fn main() -> ExitCode {
 /// else one process.
 #[cfg(feature = "mpi")]
 fn ranks() -> anyhow::Result<Arc<dyn Collective>> {
-    if !ppo::collective::mpi::launched_by_mpi() {
+    if !ppo::collective::launched_by_mpi() {
         return Ok(Arc::new(Single));
     }
     let world = ppo::collective::mpi::MpiWorld::init().map_err(anyhow::Error::msg)?;
@@ -62,11 +62,7 @@ fn ranks() -> anyhow::Result<Arc<dyn Collective>> {
 /// launcher's N copies would each train alone into the same directory: refused).
 #[cfg(not(feature = "mpi"))]
 fn ranks() -> anyhow::Result<Arc<dyn Collective>> {
-    let launched = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
-        .iter()
-        .filter_map(|v| std::env::var(v).ok())
-        .any(|n| n.trim() != "1");
-    if launched {
+    if ppo::collective::launched_as_one_of_several() {
         anyhow::bail!(
             "started by mpirun with several ranks, but this ppo was built without MPI: \
              build it with `cargo build --release -p ppo --features mpi` (docs/scale-out.md)"
@@ -131,6 +127,15 @@ fn run(cli: Cli, comm: Arc<dyn Collective>) -> anyhow::Result<()> {
             .build_global()?;
     }
     let stop = stop_on_ctrl_c()?;
+    #[cfg(feature = "mpi")]
+    if comm.size() > 1 {
+        // mpirun ends a job on Ctrl-C at once (SIGTERM, then SIGKILL); it forwards SIGUSR1, so
+        // `kill -USR1 <mpirun>` stops every rank after the iteration, with a checkpoint. SIGTERM
+        // (Slurm's time limit, `scancel`) asks the same, if the launcher leaves the time.
+        for signal in [signal_hook::consts::SIGUSR1, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(signal, stop.clone())?;
+        }
+    }
     if comm.rank() == 0 {
         eprintln!("run directory: {}", out.display());
     }

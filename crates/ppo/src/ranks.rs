@@ -8,8 +8,10 @@
 //! - `sim_s`, `inference_s`, `learn_s`: as in `metrics.csv`, for this rank;
 //! - `gradient_exchange_s`: of `learn_s`, seconds flattening, averaging and restoring gradients;
 //!   `gradient_allreduce_s`: of those, seconds in the all-reduce itself;
-//! - `comm_s`, `comm_mib`, `comm_calls`: seconds, MiB contributed and calls of every collective
-//!   operation in the iteration (gradients, statistics, this log's own gather).
+//! - `comm_s`, `comm_mib`, `comm_calls`: seconds, MiB contributed and calls of the collective
+//!   operations inside [`crate::train::Trainer::iteration`] (the gradients, the normaliser's and
+//!   advantages' statistics, the job's row); the loop adds two small ones per iteration (the stop
+//!   flag, this log's gather) and two per checkpoint, not counted.
 
 use std::io::Write;
 use std::path::Path;

@@ -186,7 +186,33 @@ pub fn train_run_with_progress(
     train_loop(config, out, resume, stop, bar, Arc::new(Single))
 }
 
+/// The run on every rank. In a data-parallel run an error on one rank (many can only happen on
+/// rank 0, which writes the files) ends every rank through [`Collective::abort`] after printing
+/// it, since the others would wait for it in their next collective call forever.
 fn train_loop(
+    config: PpoConfig,
+    out: &Path,
+    resume: bool,
+    stop: &AtomicBool,
+    bar: &ProgressBar,
+    comm: Arc<dyn Collective>,
+) -> anyhow::Result<()> {
+    let result = train_ranks(config, out, resume, stop, bar, comm.clone());
+    if let Err(e) = &result
+        && comm.size() > 1
+    {
+        eprintln!(
+            "error on rank {} of {}: {e:#}\nrank {} is ending the job",
+            comm.rank(),
+            comm.size(),
+            comm.rank()
+        );
+        comm.abort(2);
+    }
+    result
+}
+
+fn train_ranks(
     config: PpoConfig,
     out: &Path,
     resume: bool,
@@ -419,7 +445,7 @@ pub fn load_run(path: &Path) -> anyhow::Result<LoadedRun> {
     }
     let (header, _) = checkpoint::read(&file)?;
     let (mut trainer, skeleton, clip) = build_trainer(&header.config)?;
-    checkpoint::restore(&mut trainer, &file)?;
+    checkpoint::restore_policy(&mut trainer, &file)?;
     Ok(LoadedRun {
         checkpoint: file,
         header,

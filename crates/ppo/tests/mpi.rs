@@ -7,9 +7,11 @@
 //!   nothing);
 //! - the run equals itself when repeated, and a run stopped and resumed with the same N equals the
 //!   uninterrupted one;
-//! - one rank under MPI is the single-process run, and two ranks are not;
+//! - one rank under MPI is the single-process run, and two ranks are not; a 2-rank run's policy is
+//!   evaluated by one process;
 //! - a rank that dies (SIGKILL) or fails ends the job with a message instead of a hang, and a
-//!   checkpoint is only resumed with the number of ranks that wrote it.
+//!   checkpoint is only resumed with the number of ranks that wrote it;
+//! - SIGUSR1 to `mpirun` stops every rank after the same iteration, with a checkpoint.
 //!
 //! Needs `--features mpi` and Open MPI's `mpirun` (`.ci/run` installs both):
 //! `cargo test --release -p ppo --features mpi --test mpi`.
@@ -188,11 +190,17 @@ fn one_rank_under_mpi_is_the_single_process_run_and_two_ranks_are_not() {
         ppo::checkpoint::state_digest(&t)
     };
     assert_eq!(digest(&one), digest(&plain));
-    // Two ranks for the same samples: rank 1's data changes the model.
-    let two = train(&dir, "two", 2, 3 * PER_ITERATION / 2);
+    // Two ranks for as many iterations as one process: rank 0 collects the same data in both
+    // (its seed is the run seed), so rank 1's data is what changes the model.
+    let plain2 = train(&dir, "plain2", 0, PER_ITERATION);
+    let two = train(&dir, "two", 2, 2 * PER_ITERATION);
     let h = header(&two);
-    assert_eq!(h.iteration, 3 * PER_ITERATION / 2 / PER_ITERATION + 1);
-    assert_ne!(h.ranks.unwrap()[0].state_digest, format!("{:016x}", digest(&plain)));
+    assert_eq!((h.iteration, header(&plain2).iteration), (2, 2));
+    assert_ne!(h.ranks.unwrap()[0].state_digest, format!("{:016x}", digest(&plain2)));
+    // The trained policy of a 2-rank run is evaluated by one process (rank 0's state).
+    let eval = run(common::ppo(&["--eval", two.to_str().unwrap(), "--episodes", "2"]));
+    let e: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    assert_eq!(e["episodes"], 2, "{e}");
 }
 
 /// The PIDs of `mpirun`'s children, by rank (Open MPI launches local ranks as its children and sets
@@ -316,5 +324,54 @@ fn a_rank_that_dies_or_fails_ends_the_job_with_a_message() {
     std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut err).unwrap();
     assert!(!status.success());
     assert!(err.contains("rank 1's configuration differs from rank 0's"), "{err}");
-    assert!(err.contains("MPI_Abort"), "{err}");
+    assert!(err.contains("is ending the job"), "{err}");
+}
+
+/// `kill -USR1 <mpirun>` (forwarded to every rank) stops the job after an iteration with a
+/// checkpoint of that iteration and exit code 0; the run then resumes (here: to one more iteration).
+#[test]
+fn sigusr1_to_mpirun_stops_every_rank_after_an_iteration_with_a_checkpoint() {
+    let dir = temp_dir("mpi-usr1");
+    let config = dir.join("config.toml");
+    std::fs::write(&config, CONFIG).unwrap();
+    let out = dir.join("stopped");
+    let mut job = mpirun(
+        2,
+        &[
+            "--config",
+            config.to_str().unwrap(),
+            "--samples",
+            "100000000",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(out.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 3) {
+        assert!(started.elapsed() < Duration::from_secs(120), "training never started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        Command::new("kill")
+            .args(["-USR1", &job.id().to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let status = wait_bounded(&mut job, Duration::from_secs(60));
+    assert!(status.success(), "{status}");
+    let h = header(&out);
+    let rows = ppo::metrics::MetricsTable::read(&out.join("metrics.csv"))
+        .unwrap()
+        .rows
+        .len() as u64;
+    assert_eq!(h.iteration, rows, "the checkpoint holds the last iteration written");
+    assert_eq!(h.samples, rows * PER_ITERATION);
+    let budget = ((rows + 1) * PER_ITERATION).to_string();
+    run(mpirun(2, &["--resume", out.to_str().unwrap(), "--samples", &budget]));
+    assert_eq!(header(&out).iteration, rows + 1);
 }

@@ -89,6 +89,32 @@ pub trait Collective: Send + Sync {
     }
 }
 
+/// Environment variables set by MPI launchers: Open MPI's `mpirun`, PMI (MPICH's Hydra, Slurm's
+/// `srun --mpi=pmi2`) and PMIx (`srun --mpi=pmix`, Open MPI 5).
+pub const LAUNCHER_VARIABLES: [&str; 4] = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK"];
+
+/// Whether this process was started by an MPI launcher.
+#[must_use]
+pub fn launched_by_mpi() -> bool {
+    LAUNCHER_VARIABLES.iter().any(|v| std::env::var_os(v).is_some())
+}
+
+/// Whether an MPI launcher started this process as one of several: a size above 1
+/// (`OMPI_COMM_WORLD_SIZE`, `PMI_SIZE`, or Slurm's `SLURM_NTASKS` under PMI/PMIx) or a rank above 0.
+#[must_use]
+pub fn launched_as_one_of_several() -> bool {
+    let number = |v: &str| std::env::var(v).ok().and_then(|n| n.trim().parse::<u64>().ok());
+    let under_pmi = ["PMIX_RANK", "PMI_RANK"].iter().any(|v| std::env::var_os(v).is_some());
+    let sizes = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE"]
+        .into_iter()
+        .chain(under_pmi.then_some("SLURM_NTASKS"));
+    sizes.filter_map(number).any(|n| n > 1)
+        || ["OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK"]
+            .into_iter()
+            .filter_map(number)
+            .any(|r| r > 0)
+}
+
 /// One process: every operation is the identity.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Single;

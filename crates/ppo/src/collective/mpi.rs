@@ -2,7 +2,8 @@
 //!
 //! MPI is initialised with `MPI_THREAD_SERIALIZED`, and every call is made under one lock, so the
 //! trainer may call it from whichever thread runs the update. A process started without a launcher
-//! (no `mpirun`, `srun` or PMI environment) does not initialise MPI and trains alone.
+//! (no `mpirun`, `srun` or PMI environment, [`super::launched_by_mpi`]) does not initialise MPI
+//! and trains alone.
 
 use std::sync::Mutex;
 use std::time::Instant;
@@ -13,16 +14,6 @@ use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives};
 
 use super::{Collective, Traffic};
-
-/// Environment variables set by MPI launchers: Open MPI's `mpirun`, PMI (MPICH's Hydra, Slurm's
-/// `srun --mpi=pmi2`) and PMIx (`srun --mpi=pmix`, Open MPI 5).
-pub const LAUNCHER_VARIABLES: [&str; 4] = ["OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK", "PMI_RANK"];
-
-/// Whether this process was started by an MPI launcher.
-#[must_use]
-pub fn launched_by_mpi() -> bool {
-    LAUNCHER_VARIABLES.iter().any(|v| std::env::var_os(v).is_some())
-}
 
 /// Ends every rank of the job (`MPI_Abort` on the world communicator), from anywhere (a panic
 /// hook).
