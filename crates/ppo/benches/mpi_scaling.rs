@@ -14,8 +14,8 @@
 //!
 //! - `t_rank`: one rank's compute per iteration with one thread (simulation, inference, learning,
 //!   without communication), measured in the 2-rank run;
-//! - `w₂`: the time a rank of the 2-rank run waits for the other (collective time outside the
-//!   gradient exchange). Ranks whose iteration times spread normally with σ wait for the slowest,
+//! - `w₂`: the time a rank of the 2-rank run waits for the other (time in collective calls outside
+//!   the gradient all-reduces). Ranks whose iteration times spread normally with σ wait for the slowest,
 //!   which exceeds their mean by σ·e(N), `e(N)` the expected maximum of N standard normals
 //!   (0.56 for 2, 3.05 for 512);
 //! - `G` gradient all-reduces per iteration (epochs × minibatches) of `B` bytes (both networks'
@@ -202,9 +202,9 @@ fn main() {
     let exchange_s = mean(&pick("gradient_exchange_s"));
     let allreduce_s = mean(&pick("gradient_allreduce_s"));
     let calls = mean(&pick("comm_calls"));
-    // Waiting for the slower rank: collective time outside the gradient exchange (the small
+    // Waiting for the slower rank: collective time outside the gradient all-reduces (the small
     // reductions themselves take microseconds).
-    let wait_s = (comm_s - exchange_s).max(0.0);
+    let wait_s = (comm_s - allreduce_s).max(0.0);
     let compute_s = mean(&pick("sim_s")) + mean(&pick("inference_s")) + mean(&pick("learn_s")) - exchange_s;
 
     println!();
