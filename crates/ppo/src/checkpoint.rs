@@ -1,4 +1,4 @@
-//! [`Checkpoint`]: everything needed to resume a run, in one file written atomically.
+//! Checkpoints: everything needed to resume a run, in one file written atomically.
 //!
 //! Layout: the magic line `MIMIC-CHECKPOINT 2\n`, an 8-byte little-endian header length, a JSON
 //! header (counters, RNG positions, normaliser, config, section lengths, FNV-1a checksum of the

@@ -8,7 +8,8 @@
 //! - [`normalizer`]: running observation statistics, frozen after a budget, phase kept fixed.
 //! - [`rollout`]: collecting a rollout under a frozen policy; [`learn`]: the PPO update on one.
 //! - [`collective`]: data-parallel training over N ranks (threads in tests, MPI with the `mpi`
-//!   feature): averaged gradients, shared advantage and observation statistics.
+//!   feature): averaged gradients, shared advantage and observation statistics; [`ranks`]: each
+//!   rank's figures (`ranks.csv`).
 //! - [`train`]: the loop, sequential or overlapped; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
 //!

@@ -1,6 +1,6 @@
 //! Data-parallel training across processes: the few collective operations PPO needs
 //! ([`Collective`]), the single-process case ([`Single`]), an in-process one for tests
-//! ([`threads::ThreadGroup`]) and, with the `mpi` feature, MPI ([`mpi::MpiWorld`]).
+//! ([`threads::ThreadGroup`]) and, with the `mpi` feature, MPI (`mpi::MpiWorld`).
 //!
 //! A data-parallel run has N ranks. Each steps its own environments (seeds from [`rank_seed`]) and
 //! learns on its own rollout, but every gradient step averages both networks' gradients over the
