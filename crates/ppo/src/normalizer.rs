@@ -101,13 +101,7 @@ impl Normalizer {
                 *s += d * d;
             }
         }
-        let total = self.count + n;
-        for i in 0..dim {
-            let delta = batch_mean[i] - self.mean[i];
-            self.mean[i] += delta * n / total;
-            self.m2[i] += batch_m2[i] + delta * delta * self.count * n / total;
-        }
-        self.count = total;
+        self.merge(n, &batch_mean, &batch_m2);
     }
 
     /// [`Normalizer::update`] with every rank's rows: the batch mean and sum of squares are reduced
@@ -144,8 +138,14 @@ impl Normalizer {
             }
         }
         comm.sum_f64(&mut batch_m2);
+        self.merge(n, &batch_mean, &batch_m2);
+    }
+
+    /// Chan et al.'s merge of a batch of `n` rows with mean `batch_mean` and sums of squared
+    /// deviations `batch_m2` into the statistics.
+    fn merge(&mut self, n: f64, batch_mean: &[f64], batch_m2: &[f64]) {
         let total = self.count + n;
-        for i in 0..dim {
+        for i in 0..self.mean.len() {
             let delta = batch_mean[i] - self.mean[i];
             self.mean[i] += delta * n / total;
             self.m2[i] += batch_m2[i] + delta * delta * self.count * n / total;

@@ -82,6 +82,13 @@ impl ModuleVisitor for ParamIds {
     }
 }
 
+/// The ids and ranks (tensor dimensions) of `module`'s trainable parameters, in module order.
+pub(crate) fn trainable_params<M: Module>(module: &M) -> Vec<(ParamId, usize)> {
+    let mut ids = ParamIds(Vec::new());
+    module.visit(&mut ids);
+    ids.0
+}
+
 fn norm_sq<const D: usize>(grads: &GradientsParams, id: ParamId) -> f64 {
     grads
         .get::<D>(id)
@@ -97,10 +104,9 @@ fn scale<const D: usize>(grads: &mut GradientsParams, id: ParamId, s: f32) {
 /// Rescales `grads` so that their global L2 norm over `module`'s trainable parameters is at most
 /// `max_norm`; returns the norm before clipping.
 pub fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max_norm: f32) -> f32 {
-    let mut ids = ParamIds(Vec::new());
-    module.visit(&mut ids);
+    let ids = trainable_params(module);
     let mut total = 0.0_f64;
-    for &(id, d) in &ids.0 {
+    for &(id, d) in &ids {
         total += match d {
             1 => norm_sq::<1>(grads, id),
             2 => norm_sq::<2>(grads, id),
@@ -111,7 +117,7 @@ pub fn clip_global_norm<M: Module>(module: &M, grads: &mut GradientsParams, max_
     let norm = total.sqrt() as f32;
     if max_norm > 0.0 && norm > max_norm {
         let s = max_norm / (norm + 1e-6);
-        for &(id, d) in &ids.0 {
+        for &(id, d) in &ids {
             match d {
                 1 => scale::<1>(grads, id, s),
                 2 => scale::<2>(grads, id, s),

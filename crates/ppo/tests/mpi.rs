@@ -249,33 +249,34 @@ fn wait_bounded(child: &mut std::process::Child, limit: Duration) -> std::proces
     }
 }
 
+/// Starts a 2-rank run of [`CONFIG`] with a budget it will not reach, into `dir/name`, and waits
+/// until `metrics.csv` has more than `rows` rows; returns the job and the config file.
+fn start_long_job(dir: &Path, name: &str, stderr: Stdio, rows: usize) -> (std::process::Child, std::path::PathBuf) {
+    let config = dir.join("config.toml");
+    std::fs::write(&config, CONFIG).unwrap();
+    let out = dir.join(name);
+    let args = [
+        "--config",
+        config.to_str().unwrap(),
+        "--samples",
+        "100000000",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let job = mpirun(2, &args).stdout(Stdio::null()).stderr(stderr).spawn().unwrap();
+    let started = Instant::now();
+    while !std::fs::read_to_string(out.join("metrics.csv")).is_ok_and(|m| m.lines().count() > rows + 1) {
+        assert!(started.elapsed() < Duration::from_secs(120), "training never started");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (job, config)
+}
+
 #[test]
 fn a_rank_that_dies_or_fails_ends_the_job_with_a_message() {
     let dir = temp_dir("mpi-death");
-    let config = dir.join("config.toml");
-    std::fs::write(&config, CONFIG).unwrap();
-    let out = dir.join("killed");
-    let mut job = mpirun(
-        2,
-        &[
-            "--config",
-            config.to_str().unwrap(),
-            "--samples",
-            "100000000",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-    )
-    .stdout(Stdio::null())
-    .stderr(Stdio::piped())
-    .spawn()
-    .unwrap();
-    // Once training is under way (the first metrics row), SIGKILL rank 1.
-    let started = Instant::now();
-    while !std::fs::read_to_string(out.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 2) {
-        assert!(started.elapsed() < Duration::from_secs(120), "training never started");
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    // Once training is under way (the first metrics rows), SIGKILL rank 1.
+    let (mut job, config) = start_long_job(&dir, "killed", Stdio::piped(), 1);
     let ranks = ranks_of(job.id());
     let (_, victim) = *ranks
         .iter()
@@ -332,29 +333,8 @@ fn a_rank_that_dies_or_fails_ends_the_job_with_a_message() {
 #[test]
 fn sigusr1_to_mpirun_stops_every_rank_after_an_iteration_with_a_checkpoint() {
     let dir = temp_dir("mpi-usr1");
-    let config = dir.join("config.toml");
-    std::fs::write(&config, CONFIG).unwrap();
+    let (mut job, _) = start_long_job(&dir, "stopped", Stdio::null(), 2);
     let out = dir.join("stopped");
-    let mut job = mpirun(
-        2,
-        &[
-            "--config",
-            config.to_str().unwrap(),
-            "--samples",
-            "100000000",
-            "--out",
-            out.to_str().unwrap(),
-        ],
-    )
-    .stdout(Stdio::null())
-    .stderr(Stdio::null())
-    .spawn()
-    .unwrap();
-    let started = Instant::now();
-    while !std::fs::read_to_string(out.join("metrics.csv")).is_ok_and(|m| m.lines().count() > 3) {
-        assert!(started.elapsed() < Duration::from_secs(120), "training never started");
-        std::thread::sleep(Duration::from_millis(50));
-    }
     assert!(
         Command::new("kill")
             .args(["-USR1", &job.id().to_string()])

@@ -18,9 +18,12 @@
 
 use std::time::Instant;
 
-use burn::module::{Module, ModuleVisitor, Param, ParamId};
+use burn::module::{Module, ParamId};
+
 use burn::optim::GradientsParams;
 use burn::tensor::{Tensor, TensorData};
+
+use crate::update::trainable_params;
 
 #[cfg(feature = "mpi")]
 pub mod mpi;
@@ -161,22 +164,6 @@ pub fn rank_seed(seed: u64, rank: usize) -> u64 {
     }
 }
 
-struct ParamShapes(Vec<(ParamId, usize)>);
-
-impl ModuleVisitor for ParamShapes {
-    fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
-        if param.is_require_grad() {
-            self.0.push((param.id, D));
-        }
-    }
-}
-
-fn ids<M: Module>(module: &M) -> Vec<(ParamId, usize)> {
-    let mut v = ParamShapes(Vec::new());
-    module.visit(&mut v);
-    v.0
-}
-
 fn flatten<const D: usize>(grads: &GradientsParams, id: ParamId, out: &mut Vec<f32>) {
     if let Some(g) = grads.get::<D>(id) {
         out.extend_from_slice(g.into_data().as_slice::<f32>().expect("f32 gradient"));
@@ -208,7 +195,7 @@ pub fn mean_gradients<A: Module, C: Module>(
         return (0.0, 0.0);
     }
     let started = Instant::now();
-    let (a_ids, c_ids) = (ids(actor), ids(critic));
+    let (a_ids, c_ids) = (trainable_params(actor), trainable_params(critic));
     buffer.clear();
     for (grads, ids) in [(&*actor_grads, &a_ids), (&*critic_grads, &c_ids)] {
         for &(id, d) in ids {
@@ -242,6 +229,7 @@ pub fn mean_gradients<A: Module, C: Module>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use burn::module::Param;
     use burn::tensor::Device;
 
     #[derive(Module, Debug)]
