@@ -296,21 +296,7 @@ impl<E: VecEnvironment> Trainer<E> {
             (rollout, u)
         } else {
             let rollout = self.collect_now()?;
-            let u = update(
-                Networks {
-                    actor: &mut self.actor,
-                    critic: &mut self.critic,
-                    actor_opt: &mut self.actor_opt,
-                    critic_opt: &mut self.critic_opt,
-                },
-                &rollout,
-                &self.config,
-                self.value,
-                (&self.low, &self.high),
-                &self.device,
-                &mut self.rng,
-                &*self.comm,
-            );
+            let u = self.learn_on(&rollout);
             (rollout, u)
         };
         self.samples += (rollout.len() * self.comm.size()) as u64;
@@ -406,6 +392,31 @@ impl<E: VecEnvironment> Trainer<E> {
             learn_s: v[25] / ranks,
             ..s
         }
+    }
+
+    /// One update on `rollout` without collecting (what a sequential iteration does after its
+    /// rollout), for benchmarks that time the learner alone on fixed data.
+    pub fn learn_on(&mut self, rollout: &Rollout) -> UpdateStats {
+        update(
+            Networks {
+                actor: &mut self.actor,
+                critic: &mut self.critic,
+                actor_opt: &mut self.actor_opt,
+                critic_opt: &mut self.critic_opt,
+            },
+            rollout,
+            &self.config,
+            self.value,
+            (&self.low, &self.high),
+            &self.device,
+            &mut self.rng,
+            &*self.comm,
+        )
+    }
+
+    /// Collects a rollout with the current policy and adds its observations to the normaliser.
+    pub fn collect_rollout(&mut self) -> anyhow::Result<Rollout> {
+        self.collect_now()
     }
 
     /// Collects a rollout with the current policy and adds its observations to the normaliser.
