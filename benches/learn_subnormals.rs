@@ -1,16 +1,22 @@
-//! Does the learner slow down late in a run because of subnormal floats, and does flushing them
-//! (MXCSR flush-to-zero and denormals-are-zero) recover the time? Times the PPO update alone on one
-//! fixed rollout, one thread, from the state of a late checkpoint and of a fresh trainer, with the
-//! flush off and on in alternating order.
+//! Does the learner slow down late in a run because of subnormal floats, and does flushing them to
+//! zero (`flush_subnormals`, MXCSR's FTZ bit, `ppo::subnormals`) recover the time? Times the PPO
+//! update alone on one rollout of the run's policy, one thread, with IEEE subnormals and with
+//! flush-to-zero in alternating order, from two states:
+//! - `late`: the run's checkpoint, Adam moments and all (late in a walk run a tenth of the critic's
+//!   second-moment words are subnormal);
+//! - `fresh`: a newly initialised trainer of the same configuration updating on that rollout (not
+//!   a state training passes through; it shows how much subnormals can cost).
+//!
+//! It also times collecting a rollout after the updates, where the simulation makes few if any.
 //!
 //! `MIMIC_BENCH_RUN=<run dir> cargo bench --bench learn_subnormals` (a run trained for a while, e.g.
 //! `ppo --clip walk --samples 3300000 --out runs/walk`; `MIMIC_BENCH_REPS` repeats, default 5).
-#![allow(unsafe_code)]
 use std::path::PathBuf;
 
 use burn::module::{Module, ModuleVisitor, Param};
 use burn::tensor::Tensor;
 use mimic::ppo::run::{build_trainer, load_run};
+use mimic::ppo::subnormals::set_flush_to_zero_in_pool;
 
 struct Subnormals(usize, usize);
 impl ModuleVisitor for Subnormals {
@@ -28,20 +34,6 @@ fn subnormal_words(bytes: &[u8]) -> (usize, usize) {
         .filter(|w| f32::from_le_bytes((*w).try_into().unwrap()).is_subnormal())
         .count();
     (n, bytes.len() / 4)
-}
-
-#[allow(deprecated)]
-fn flush(bits: u32) {
-    use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
-    let set = move || {
-        // SAFETY: writes only the FTZ (bit 15) and DAZ (bit 6) flags of this thread's MXCSR.
-        unsafe {
-            let c = _mm_getcsr();
-            _mm_setcsr((c & !0x8040) | bits);
-        }
-    };
-    set();
-    rayon::broadcast(|_| set());
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -86,25 +78,25 @@ fn main() -> anyhow::Result<()> {
             "{name}: subnormal parameters {} of {}; Adam-state words subnormal: actor {a} of {aw}, critic {c} of {cw}",
             p.0, p.1
         );
-        let modes = [("off", 0u32), ("ftz", 0x8000), ("ftz+daz", 0x8040)];
-        let mut times = vec![Vec::new(); 3];
-        let mut collect = vec![Vec::new(); 3];
+        let modes = [("IEEE subnormals", false), ("flush to zero", true)];
+        let mut times = vec![Vec::new(); 2];
+        let mut collect = vec![Vec::new(); 2];
         for rep in 0..reps {
-            for k in 0..3 {
-                let m = (k + rep) % 3;
+            for k in 0..2 {
+                let m = (k + rep) % 2;
                 let mut t = make()?;
-                flush(modes[m].1);
+                t.config.flush_subnormals = modes[m].1;
+                set_flush_to_zero_in_pool(modes[m].1);
                 t.learn_on(&rollout); // the first update after loading allocates
                 let s = [t.learn_on(&rollout).learn_s, t.learn_on(&rollout).learn_s];
                 times[m].push((s[0] + s[1]) / 2.0);
                 let r = t.collect_rollout()?;
                 collect[m].push(r.sim_s + r.inference_s);
-                flush(0);
             }
         }
         for (m, (label, _)) in modes.iter().enumerate() {
             println!(
-                "learn_subnormals/{name}/{label}: update of {} samples {:.3} s (median of {reps}; {:?}); collecting {:.3} s",
+                "learn_subnormals/{name}/{label}: update of {} samples {:.3} s (median of {reps}; {:?}); collecting a rollout {:.3} s",
                 rollout.len(),
                 median(times[m].clone()),
                 times[m]

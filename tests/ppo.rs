@@ -277,6 +277,36 @@ fn train_in_pool(config: PpoConfig, threads: usize, iterations: usize) -> ppo::t
     })
 }
 
+/// Invariant: an iteration computes with flush-to-zero set as `flush_subnormals` says, on the
+/// calling thread and on every worker of its pool: after an iteration with it on, half the smallest
+/// normal float is zero on all three threads; after one with it off (the negative control) it is
+/// subnormal on all three again. The default is on, and the run stays repeatable with it.
+#[test]
+fn an_iteration_sets_the_configured_flush_mode_on_every_thread_of_its_pool() {
+    use std::hint::black_box;
+    let subnormal = || (black_box(f32::MIN_POSITIVE) * black_box(0.5_f32)).is_subnormal();
+    assert!(PpoConfig::default().flush_subnormals);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let (flushed, ieee) = pool.install(|| {
+        let everywhere = || {
+            let mut v = rayon::broadcast(|_| subnormal());
+            v.push(subnormal());
+            v
+        };
+        let mut t = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+        t.iteration().unwrap();
+        let flushed = everywhere();
+        t.config.flush_subnormals = false;
+        t.iteration().unwrap();
+        (flushed, everywhere())
+    });
+    assert_eq!(flushed, vec![false; 3], "with flush_subnormals every thread flushes");
+    assert_eq!(ieee, vec![true; 3], "without it every thread keeps IEEE subnormals");
+    let a = train_in_pool(small(), 2, 3);
+    let b = train_in_pool(small(), 1, 3);
+    assert_eq!(params(&a), params(&b), "a flushed run is the same on one thread or two");
+}
+
 #[test]
 fn overlapped_training_is_the_same_on_one_thread_or_two_and_resumes_exactly() {
     let one = train_in_pool(overlapped(), 1, 4);
@@ -825,8 +855,9 @@ fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_pani
 fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
     let run =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-motion/walk/baseline/seed-1");
-    let config: PpoConfig = serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+    let config = PpoConfig::from_saved_json(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
     assert!(!config.overlap, "recorded before overlap existed");
+    assert!(!config.flush_subnormals, "recorded before flushing subnormals existed");
     let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let mut lines = table.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -834,21 +865,26 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
         let i = header.iter().position(|h| *h == name).unwrap();
         row.split(',').nth(i).unwrap().parse().unwrap()
     };
+    // In a pool of its own: trainers that flush subnormals (the default) set the mode on the
+    // workers of the pool they run in, and other tests' trainers share the global one.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
-    for row in lines.take(2) {
-        let (s, _) = trainer.iteration().unwrap();
-        for (name, got) in [
-            ("train_return", s.train_return),
-            ("mean_reward", s.mean_reward),
-            ("policy_loss", s.policy_loss),
-            ("value_loss", s.value_loss),
-            ("approx_kl", s.approx_kl),
-            ("pose", s.reward_terms[0]),
-        ] {
-            assert_eq!(f64::from(got), column(row, name), "iteration {}: {name}", s.iteration);
+    pool.install(|| {
+        for row in lines.take(2) {
+            let (s, _) = trainer.iteration().unwrap();
+            for (name, got) in [
+                ("train_return", s.train_return),
+                ("mean_reward", s.mean_reward),
+                ("policy_loss", s.policy_loss),
+                ("value_loss", s.value_loss),
+                ("approx_kl", s.approx_kl),
+                ("pose", s.reward_terms[0]),
+            ] {
+                assert_eq!(f64::from(got), column(row, name), "iteration {}: {name}", s.iteration);
+            }
+            assert_eq!(s.segments as f64, column(row, "segments"));
         }
-        assert_eq!(s.segments as f64, column(row, "segments"));
-    }
+    });
 }
 
 /// `--resume` keeps the saved configuration: a flag that would change the run is an error naming

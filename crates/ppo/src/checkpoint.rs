@@ -277,16 +277,10 @@ pub fn write_durably(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Fields added to [`PpoConfig`] whose default is not what older runs did: a checkpoint written
-/// before `proximal_clip` existed trained an overlapped run with the ratio against the behaviour
-/// policy, so it reads as `proximal_clip = false` (without overlap the field has no effect and
-/// keeps its default, so such runs still equal fresh ones).
+/// A header's configuration as the run that wrote it trained ([`crate::config::upgrade_saved`]).
 fn legacy_config(header: &mut serde_json::Value) {
-    if let Some(config) = header.get_mut("config").and_then(|c| c.as_object_mut())
-        && !config.contains_key("proximal_clip")
-        && config.get("overlap") == Some(&serde_json::Value::Bool(true))
-    {
-        config.insert("proximal_clip".into(), serde_json::Value::Bool(false));
+    if let Some(config) = header.get_mut("config").and_then(|c| c.as_object_mut()) {
+        crate::config::upgrade_saved(config);
     }
 }
 
@@ -529,5 +523,18 @@ mod tests {
             read(r#"{"config": {"overlap": true, "proximal_clip": true}}"#),
             Some(true.into())
         );
+    }
+
+    /// A header from before `flush_subnormals` existed kept IEEE subnormals, so it reads as
+    /// `false`; one that has the field keeps it (the control).
+    #[test]
+    fn headers_without_flush_subnormals_read_as_the_ieee_runs_they_were() {
+        let read = |json: &str| {
+            let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+            legacy_config(&mut v);
+            v["config"].get("flush_subnormals").cloned()
+        };
+        assert_eq!(read(r#"{"config": {}}"#), Some(false.into()));
+        assert_eq!(read(r#"{"config": {"flush_subnormals": true}}"#), Some(true.into()));
     }
 }

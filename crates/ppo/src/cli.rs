@@ -39,7 +39,9 @@ pub struct Cli {
     /// Episodes for --eval.
     #[arg(long, default_value_t = 32)]
     pub episodes: usize,
-    /// A TOML or JSON file with any PpoConfig fields; flags override it.
+    /// A TOML or JSON file with any PpoConfig fields; flags override it. A JSON file is read as a
+    /// run's saved `config.json`: fields added since it was written take what that run did, so a
+    /// recorded run is retrained as it was.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// A built-in base configuration instead of mimic's defaults: `deepmimic`, DeepMimic's PPO
@@ -58,6 +60,10 @@ pub struct Cli {
     /// Learn on the last rollout while the next is collected (`--overlap`, or `--overlap false`).
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     pub overlap: Option<bool>,
+    /// Flush subnormal floats to zero while training (default on; `--flush-subnormals false`
+    /// keeps IEEE subnormals, as runs before the setting did).
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    pub flush_subnormals: Option<bool>,
     /// Hidden layer sizes, comma separated (default 1024,512).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
@@ -174,7 +180,7 @@ impl Cli {
             Some(path) => {
                 let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
                 if path.extension().is_some_and(|e| e == "json") {
-                    serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?
+                    PpoConfig::from_saved_json(&text).with_context(|| format!("{}", path.display()))?
                 } else {
                     toml::from_str(&text).with_context(|| format!("{}", path.display()))?
                 }
@@ -191,6 +197,7 @@ impl Cli {
             num_steps,
             threads,
             overlap,
+            flush_subnormals,
             hidden,
             actor_lr,
             critic_lr,
@@ -238,6 +245,7 @@ impl Cli {
             ("--num-envs", self.num_envs.is_some()),
             ("--num-steps", self.num_steps.is_some()),
             ("--overlap", self.overlap.is_some()),
+            ("--flush-subnormals", self.flush_subnormals.is_some()),
             ("--hidden", self.hidden.is_some()),
             ("--reward-preset", self.reward_preset.is_some()),
             ("--motion", self.motion),

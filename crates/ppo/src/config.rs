@@ -53,6 +53,11 @@ pub struct PpoConfig {
     /// 1 truncates as V-trace does (Espeholt et al. 2018), trading a little bias for bounded
     /// variance; a large value keeps the estimate unbiased.
     pub behaviour_ratio_clip: f32,
+    /// Flush subnormal floats to zero (x86's FTZ) on every thread that trains or tests the run
+    /// ([`crate::subnormals`]): late in a walk run the update then costs 0.81× as much
+    /// (`cargo bench --bench learn_subnormals`). Changes only results smaller than 1.2e-38, but
+    /// those change a run's bits, so runs saved before the field existed read it as `false`.
+    pub flush_subnormals: bool,
     /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
     pub hidden: Vec<usize>,
     /// Discount γ. DeepMimic: 0.95.
@@ -126,6 +131,7 @@ impl Default for PpoConfig {
             overlap: false,
             proximal_clip: true,
             behaviour_ratio_clip: 1.0,
+            flush_subnormals: true,
             hidden: vec![1024, 512],
             gamma: 0.95,
             gae_lambda: 0.95,
@@ -152,6 +158,34 @@ impl Default for PpoConfig {
             test_episode_s: 20.0,
             sim: sim::SimConfig::default(),
         }
+    }
+}
+
+impl PpoConfig {
+    /// Reads a configuration a run saved (`config.json`, a checkpoint's header) as what that run
+    /// trained with: fields added since it was written read as the older behaviour
+    /// ([`upgrade_saved`]), not as today's defaults.
+    pub fn from_saved_json(text: &str) -> Result<PpoConfig, serde_json::Error> {
+        let mut value: serde_json::Value = serde_json::from_str(text)?;
+        if let Some(map) = value.as_object_mut() {
+            upgrade_saved(map);
+        }
+        serde_json::from_value(value)
+    }
+}
+
+/// Fields added to [`PpoConfig`] whose default is not what older runs did, set in a saved
+/// configuration that lacks them to what those runs did:
+/// - `proximal_clip`: an overlapped run from before it trained with the ratio against the behaviour
+///   policy, so it reads as `false` (without overlap the field has no effect and keeps its default,
+///   so such runs still equal fresh ones);
+/// - `flush_subnormals`: every run from before it kept IEEE subnormals, so it reads as `false`.
+pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Value>) {
+    if !config.contains_key("proximal_clip") && config.get("overlap") == Some(&serde_json::Value::Bool(true)) {
+        config.insert("proximal_clip".into(), serde_json::Value::Bool(false));
+    }
+    if !config.contains_key("flush_subnormals") {
+        config.insert("flush_subnormals".into(), serde_json::Value::Bool(false));
     }
 }
 

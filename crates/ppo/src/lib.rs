@@ -47,6 +47,7 @@ pub mod ranks;
 pub mod report;
 pub mod rollout;
 pub mod run;
+pub mod subnormals;
 pub mod train;
 pub mod update;
 

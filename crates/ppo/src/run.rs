@@ -132,6 +132,7 @@ pub fn evaluate_trainer(
     episodes: usize,
 ) -> anyhow::Result<Evaluation> {
     let c = &trainer.config;
+    crate::subnormals::set_flush_to_zero_in_pool(c.flush_subnormals);
     let mut env = env_config(c);
     env.reward = env.reward.with_motion(false);
     evaluate(skeleton, clip, &env, c.test_episode_s, episodes, &mut |obs| {

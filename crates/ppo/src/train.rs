@@ -246,7 +246,12 @@ impl<E: VecEnvironment> Trainer<E> {
     /// In a data-parallel run every rank calls it together; the row then describes all ranks'
     /// rollouts (segment figures over all segments, losses and timings averaged over ranks),
     /// `samples` counts every rank's, and [`Trainer::rank_figures`] holds this rank's own.
+    ///
+    /// It first sets flush-to-zero to `flush_subnormals` on the calling thread and every thread of
+    /// the current rayon pool, and leaves it so ([`crate::subnormals`]): trainers with different
+    /// settings must not share a pool (the experiment runner gives every run its own).
     pub fn iteration(&mut self) -> anyhow::Result<(IterationStats, Vec<EpisodeStats>)> {
+        crate::subnormals::set_flush_to_zero_in_pool(self.config.flush_subnormals);
         let traffic_before = self.comm.traffic();
         let (rollout, u) = if self.config.overlap {
             if self.comm.size() > 1 {
