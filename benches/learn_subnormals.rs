@@ -7,7 +7,10 @@
 //! - `fresh`: a newly initialised trainer of the same configuration updating on that rollout (not
 //!   a state training passes through; it shows how much subnormals can cost).
 //!
-//! It also times collecting a rollout after the updates, where the simulation makes few if any.
+//! It also times collecting a rollout after the updates, where the simulation makes few if any,
+//! and then training end to end from the checkpoint (its own configuration, overlap as it was) in a
+//! pool of `MIMIC_BENCH_THREADS` threads (default 2), `MIMIC_BENCH_ITERS` iterations per try
+//! (default 6, the first a warm-up), the modes alternating from the same checkpoint.
 //!
 //! `MIMIC_BENCH_RUN=<run dir> cargo bench --bench learn_subnormals` (a run trained for a while, e.g.
 //! `ppo --clip walk --samples 3300000 --out runs/walk`; `MIMIC_BENCH_REPS` repeats, default 5).
@@ -42,14 +45,80 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() -> anyhow::Result<()> {
-    rayon::ThreadPoolBuilder::new().num_threads(1).build_global()?;
-    let reps: usize = std::env::var("MIMIC_BENCH_REPS")
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    one.install(update_alone)?;
+    let threads: usize = std::env::var("MIMIC_BENCH_THREADS")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(5);
-    let Some(run) = std::env::var_os("MIMIC_BENCH_RUN").map(PathBuf::from) else {
-        anyhow::bail!("set MIMIC_BENCH_RUN to a run directory with a checkpoint (see the file's doc)");
-    };
+        .unwrap_or(2);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?
+        .install(end_to_end)
+}
+
+fn run_dir() -> anyhow::Result<PathBuf> {
+    std::env::var_os("MIMIC_BENCH_RUN")
+        .map(PathBuf::from)
+        .ok_or_else(|| anyhow::anyhow!("set MIMIC_BENCH_RUN to a run directory with a checkpoint (see the file's doc)"))
+}
+
+fn reps() -> usize {
+    std::env::var("MIMIC_BENCH_REPS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5)
+}
+
+/// Training resumed from the checkpoint with its own configuration (overlap as it was), in a pool
+/// of `MIMIC_BENCH_THREADS` (default 2): samples per second over `MIMIC_BENCH_ITERS` iterations
+/// (default 6, the first a warm-up), each mode from the same checkpoint, alternating.
+fn end_to_end() -> anyhow::Result<()> {
+    let run = run_dir()?;
+    let (reps, iters) = (
+        reps(),
+        std::env::var("MIMIC_BENCH_ITERS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(6_usize)
+            .max(2),
+    );
+    let modes = [("IEEE subnormals", false), ("flush to zero", true)];
+    let mut rates = vec![Vec::new(); 2];
+    let mut learn = vec![Vec::new(); 2];
+    let mut overlap = false;
+    for rep in 0..reps {
+        for k in 0..2 {
+            let m = (k + rep) % 2;
+            let mut t = load_run(&run)?.trainer;
+            overlap = t.config.overlap;
+            t.config.flush_subnormals = modes[m].1;
+            t.iteration()?;
+            let (started, mut l) = (std::time::Instant::now(), 0.0);
+            for _ in 1..iters {
+                l += t.iteration()?.0.learn_s;
+            }
+            let samples = ((iters - 1) * t.config.batch_size()) as f64;
+            rates[m].push(samples / started.elapsed().as_secs_f64());
+            learn[m].push(l / samples * 4096.0);
+        }
+    }
+    for (m, (label, _)) in modes.iter().enumerate() {
+        println!(
+            "learn_subnormals/end to end/{label}: {:.0} samples/s (median of {reps}; {:?}), learning {:.3} s per 4096 samples; {} threads, overlap {overlap}",
+            median(rates[m].clone()),
+            rates[m].iter().map(|x| x.round()).collect::<Vec<_>>(),
+            median(learn[m].clone()),
+            rayon::current_num_threads(),
+        );
+    }
+    Ok(())
+}
+
+/// The update alone, on one thread, from the checkpoint and from a fresh trainer.
+fn update_alone() -> anyhow::Result<()> {
+    let reps = reps();
+    let run = run_dir()?;
     let mut late = load_run(&run)?.trainer;
     let mut cfg = late.config.clone();
     cfg.test_every = 0;

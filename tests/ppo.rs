@@ -282,6 +282,7 @@ fn train_in_pool(config: PpoConfig, threads: usize, iterations: usize) -> ppo::t
 /// normal float is zero on all three threads; after one with it off (the negative control) it is
 /// subnormal on all three again. The default is on, and the run stays repeatable with it.
 #[test]
+#[cfg(target_arch = "x86_64")]
 fn an_iteration_sets_the_configured_flush_mode_on_every_thread_of_its_pool() {
     use std::hint::black_box;
     let subnormal = || (black_box(f32::MIN_POSITIVE) * black_box(0.5_f32)).is_subnormal();
@@ -802,12 +803,17 @@ fn tests_start_from_evenly_spread_phases_and_report_the_spread_of_their_returns(
     let (s, walk) = (Arc::new(s), Arc::new(walk));
     let env = sim::EnvConfig::default();
     // The mid-range action (all zeros): the character falls at a time that depends on the phase.
+    // In a pool of its own with a fixed flush mode: trainers in other tests set the global pool's.
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    pool.install(|| ppo::subnormals::set_flush_to_zero_in_pool(false));
     let mut calls = Vec::new();
     let mut policy = |obs: &[f32]| {
         calls.push(obs.len() / 197);
         vec![0.0; obs.len() / 197 * 36]
     };
-    let e = ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut policy).unwrap();
+    let e = pool
+        .install(|| ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut policy))
+        .unwrap();
     assert_eq!(e.start_phases, vec![0.0, 0.25, 0.5, 0.75]);
     assert_eq!(calls[0], 4, "one batched policy call for the four episodes");
     let r = &e.episode_normalized_returns;
@@ -822,10 +828,13 @@ fn tests_start_from_evenly_spread_phases_and_report_the_spread_of_their_returns(
     assert_eq!(e.normalized_return_min, r.iter().copied().fold(f64::INFINITY, f64::min));
     assert!(e.no_fall_fraction < 1.0, "a zero action does not walk for 2 s");
     // The same starts, hence the same numbers, whatever else differs (no RNG is involved).
-    let again = ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut |obs: &[f32]| {
-        vec![0.0; obs.len() / 197 * 36]
-    })
-    .unwrap();
+    let again = pool
+        .install(|| {
+            ppo::evaluate::evaluate(&s, &walk, &env, 2.0, 4, &mut |obs: &[f32]| {
+                vec![0.0; obs.len() / 197 * 36]
+            })
+        })
+        .unwrap();
     assert_eq!(again, e);
 }
 
@@ -868,8 +877,8 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
     // In a pool of its own: trainers that flush subnormals (the default) set the mode on the
     // workers of the pool they run in, and other tests' trainers share the global one.
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
     pool.install(|| {
+        let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
         for row in lines.take(2) {
             let (s, _) = trainer.iteration().unwrap();
             for (name, got) in [

@@ -54,9 +54,10 @@ pub struct PpoConfig {
     /// variance; a large value keeps the estimate unbiased.
     pub behaviour_ratio_clip: f32,
     /// Flush subnormal floats to zero (x86's FTZ) on every thread that trains or tests the run
-    /// ([`crate::subnormals`]): late in a walk run the update then costs 0.81× as much
-    /// (`cargo bench --bench learn_subnormals`). Changes only results smaller than 1.2e-38, but
-    /// those change a run's bits, so runs saved before the field existed read it as `false`.
+    /// ([`crate::subnormals`]): late in a walk run the update then costs 0.83× as much and training
+    /// runs at 1.13× the samples per second (`cargo bench --bench learn_subnormals`). Changes only
+    /// results smaller than 1.2e-38 (walk seed 1 trained bit for bit the same run), but they may
+    /// change a run's bits, so runs saved before the field existed read it as `false`.
     pub flush_subnormals: bool,
     /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
     pub hidden: Vec<usize>,
@@ -166,13 +167,24 @@ impl PpoConfig {
     /// trained with: fields added since it was written read as the older behaviour
     /// ([`upgrade_saved`]), not as today's defaults.
     pub fn from_saved_json(text: &str) -> Result<PpoConfig, serde_json::Error> {
+        Ok(PpoConfig::from_saved_json_noting(text)?.0)
+    }
+
+    /// [`PpoConfig::from_saved_json`], with the fields it filled in as older runs had them
+    /// (`name = value`), for a caller to tell the user.
+    pub fn from_saved_json_noting(text: &str) -> Result<(PpoConfig, Vec<String>), serde_json::Error> {
         let mut value: serde_json::Value = serde_json::from_str(text)?;
-        if let Some(map) = value.as_object_mut() {
-            upgrade_saved(map);
-        }
-        serde_json::from_value(value)
+        let filled = match value.as_object_mut() {
+            Some(map) => upgrade_saved(map),
+            None => Vec::new(),
+        };
+        Ok((serde_json::from_value(value)?, filled))
     }
 }
+
+/// The fields [`upgrade_saved`] may fill in: each one's default changed after runs were saved
+/// without it, so a saved run that lacks it reads as what it did, not as the new default.
+pub const CHANGED_DEFAULTS: [&str; 2] = ["proximal_clip", "flush_subnormals"];
 
 /// Fields added to [`PpoConfig`] whose default is not what older runs did, set in a saved
 /// configuration that lacks them to what those runs did:
@@ -180,13 +192,19 @@ impl PpoConfig {
 ///   policy, so it reads as `false` (without overlap the field has no effect and keeps its default,
 ///   so such runs still equal fresh ones);
 /// - `flush_subnormals`: every run from before it kept IEEE subnormals, so it reads as `false`.
-pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Value>) {
+///
+/// Returns the fields it filled in, as `name = value`.
+pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Value>) -> Vec<String> {
+    let mut filled = Vec::new();
     if !config.contains_key("proximal_clip") && config.get("overlap") == Some(&serde_json::Value::Bool(true)) {
         config.insert("proximal_clip".into(), serde_json::Value::Bool(false));
+        filled.push("proximal_clip = false".to_string());
     }
     if !config.contains_key("flush_subnormals") {
         config.insert("flush_subnormals".into(), serde_json::Value::Bool(false));
+        filled.push("flush_subnormals = false".to_string());
     }
+    filled
 }
 
 /// Reads `motion` as either a bool (the term on or off, other fields at their defaults) or a full

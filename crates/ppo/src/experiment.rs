@@ -293,11 +293,24 @@ impl Experiment {
         let (header, _) = checkpoint::read(&ckpt)?;
         let differing = differing_fields(&header.config, &run.config)?;
         if !differing.is_empty() {
+            let changed: Vec<&str> = crate::config::CHANGED_DEFAULTS
+                .into_iter()
+                .filter(|f| differing.iter().any(|d| d.starts_with(&format!("{f}:"))))
+                .collect();
+            let hint = if changed.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " ({} changed default after runs were saved without the field; such a run reads as \
+                     false)",
+                    changed.join(", ")
+                )
+            };
             bail!(
-                "{}: this run was trained with a different configuration ({}); move it away, or restore the \
-                 experiment file it came from",
+                "{}: this run was trained with a different configuration ({}){hint}; move it away, or restore \
+                 the experiment file it came from",
                 run.dir.display(),
-                differing.join(", ")
+                differing.join("; ")
             );
         }
         let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
@@ -400,8 +413,18 @@ impl Experiment {
     }
 }
 
+/// A configuration value as the user wrote it: an `f32` field (widened to f64 by serde_json) in its
+/// shortest f32 form, so 0.95 reads as 0.95, not 0.949999988079071.
+fn shown(v: &serde_json::Value) -> String {
+    match v.as_f64() {
+        Some(x) if v.is_f64() && f64::from(x as f32) == x => format!("{}", x as f32),
+        _ => v.to_string(),
+    }
+}
+
 /// Top-level fields (and `sim.*`, `motion.*` members) in which two configurations differ, the
-/// sample budget and thread count aside (a run may be extended or given other threads).
+/// sample budget and thread count aside (a run may be extended or given other threads), each as
+/// `name: the run has X, the file gives Y`.
 fn differing_fields(saved: &PpoConfig, planned: &PpoConfig) -> anyhow::Result<Vec<String>> {
     let (a, b) = (serde_json::to_value(saved)?, serde_json::to_value(planned)?);
     let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
@@ -417,11 +440,12 @@ fn differing_fields(saved: &PpoConfig, planned: &PpoConfig) -> anyhow::Result<Ve
             (Some(oa), Some(ob)) => {
                 for (kk, x) in oa {
                     if ob.get(kk) != Some(x) {
-                        out.push(format!("{k}.{kk}"));
+                        let y = ob.get(kk).unwrap_or(&serde_json::Value::Null);
+                        out.push(format!("{k}.{kk}: the run has {}, the file gives {}", shown(x), shown(y)));
                     }
                 }
             }
-            _ if va != vb => out.push(k.clone()),
+            _ if va != vb => out.push(format!("{k}: the run has {}, the file gives {}", shown(va), shown(vb))),
             _ => {}
         }
     }

@@ -2,17 +2,17 @@
 //!
 //! Late in a run a tenth of the critic's Adam second-moment words are subnormal (`v` holds squared
 //! gradients of 1e-20 and below), and on x86 every instruction that makes or reads a subnormal
-//! takes a microcode assist of about a hundred cycles. The update then costs 0.78 s instead of
-//! 0.63 s per 4096 samples (`cargo bench --bench learn_subnormals`, `docs/training.md`). Setting
+//! takes a microcode assist of about a hundred cycles. The update then costs 0.855 s instead of
+//! 0.708 s per 4096 samples (`cargo bench --bench learn_subnormals`, `docs/training.md`). Setting
 //! MXCSR's flush-to-zero bit (FTZ, bit 15) makes such results zero, so no subnormal is made or read
 //! again after one update. Values this small change nothing a step of Adam (ε = 1e-5) or a network
 //! output can show, but they do change the bits of a run, so the mode is a setting
 //! ([`crate::PpoConfig::flush_subnormals`]) and runs saved before it existed read it as off.
 //!
 //! Only FTZ is set. Rust's documentation of `_mm_setcsr` names the exception masks, the rounding
-//! mode and denormals-are-zero (DAZ, bit 6) as flags it assumes untouched; FTZ alone gives the whole
-//! gain here (the benchmark measures FTZ with and without DAZ alike). On other architectures the
-//! functions do nothing and report the mode as off.
+//! mode and denormals-are-zero (DAZ, bit 6) as flags it assumes untouched; FTZ alone gave the whole
+//! gain here (an earlier version of the benchmark measured FTZ with and without DAZ alike). On other
+//! architectures the functions do nothing and report the mode as off.
 
 /// MXCSR's flush-to-zero bit.
 #[cfg(target_arch = "x86_64")]
@@ -100,8 +100,8 @@ mod tests {
         let (other_mode, other_subnormal) = other.join().unwrap();
         set_flush_to_zero(false);
         assert!(half_min().is_subnormal());
-        // A thread spawned by a thread with the mode set inherits it (glibc copies the floating-point
-        // environment), so whether `other` saw it depends on the platform: assert only consistency.
+        // A thread spawned by a thread with the mode set may inherit it (Linux copies the FPU state
+        // on `clone`), so whether `other` saw it depends on the platform: assert only consistency.
         assert_eq!(other_mode, !other_subnormal);
     }
 

@@ -400,7 +400,8 @@ impl<E: VecEnvironment> Trainer<E> {
     }
 
     /// One update on `rollout` without collecting (what a sequential iteration does after its
-    /// rollout), for benchmarks that time the learner alone on fixed data.
+    /// rollout), for benchmarks that time the learner alone on fixed data. Unlike
+    /// [`Trainer::iteration`] it leaves the threads' flush-to-zero mode as it finds it.
     pub fn learn_on(&mut self, rollout: &Rollout) -> UpdateStats {
         update(
             Networks {
@@ -419,7 +420,8 @@ impl<E: VecEnvironment> Trainer<E> {
         )
     }
 
-    /// Collects a rollout with the current policy and adds its observations to the normaliser.
+    /// Collects a rollout with the current policy and adds its observations to the normaliser
+    /// (the first half of a sequential iteration; the flush-to-zero mode is left as it is).
     pub fn collect_rollout(&mut self) -> anyhow::Result<Rollout> {
         self.collect_now()
     }

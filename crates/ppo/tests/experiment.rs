@@ -79,6 +79,28 @@ fn an_experiment_killed_midway_resumes_to_the_same_results_and_its_report_matche
         before,
         std::fs::read(run_dir(&dir, "motion", 2).join("metrics.csv")).unwrap()
     );
+    // The file changed under finished runs: an error naming the field with both values. Where the
+    // field is one whose default changed (a run saved before it existed reads as `false`), the error
+    // says so; for any other field (the control) it does not.
+    for (line, saved, hint) in [
+        ("flush_subnormals = false", "true", true),
+        ("gamma = 0.9", "0.95", false),
+    ] {
+        let changed = temp_dir("experiment-changed").join("changed.toml");
+        std::fs::write(&changed, EXPERIMENT.replace("[base]\n", &format!("[base]\n{line}\n"))).unwrap();
+        let out = ppo(&["experiment", changed.to_str().unwrap(), "--out", dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        let field = line.split(' ').next().unwrap();
+        let value = line.split(' ').nth(2).unwrap();
+        assert!(!out.status.success(), "{line}: {err}");
+        assert!(
+            err.contains(&format!("{field}: the run has {saved}, the file gives {value}")),
+            "{line}: {err}"
+        );
+        assert_eq!(err.contains("changed default"), hint, "{line}: {err}");
+    }
 
     // The same experiment, uninterrupted, elsewhere.
     let straight = temp_dir("experiment-straight");
