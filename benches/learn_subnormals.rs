@@ -45,6 +45,14 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() -> anyhow::Result<()> {
+    if std::env::var_os("MIMIC_BENCH_RUN").is_none() {
+        // `cargo bench` runs every benchmark; this one needs a trained run.
+        println!(
+            "learn_subnormals: skipped; set MIMIC_BENCH_RUN to a run directory with a checkpoint (see \
+             benches/learn_subnormals.rs)"
+        );
+        return Ok(());
+    }
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
     one.install(update_alone)?;
     let threads: usize = std::env::var("MIMIC_BENCH_THREADS")
