@@ -165,7 +165,7 @@ impl Default for PpoConfig {
 impl PpoConfig {
     /// Reads a configuration a run saved (`config.json`, a checkpoint's header) as what that run
     /// trained with: fields added since it was written read as the older behaviour
-    /// ([`upgrade_saved`]), not as today's defaults.
+    /// ([`CHANGED_DEFAULTS`]), not as today's defaults.
     pub fn from_saved_json(text: &str) -> Result<PpoConfig, serde_json::Error> {
         Ok(PpoConfig::from_saved_json_noting(text)?.0)
     }
@@ -182,8 +182,8 @@ impl PpoConfig {
     }
 }
 
-/// The fields [`upgrade_saved`] may fill in: each one's default changed after runs were saved
-/// without it, so a saved run that lacks it reads as what it did, not as the new default.
+/// Fields whose default changed after runs were saved without them: a saved configuration that
+/// lacks one reads as what those runs did (`false` for both), not as the new default.
 pub const CHANGED_DEFAULTS: [&str; 2] = ["proximal_clip", "flush_subnormals"];
 
 /// Fields added to [`PpoConfig`] whose default is not what older runs did, set in a saved
