@@ -183,7 +183,8 @@ impl PpoConfig {
 }
 
 /// Fields whose default changed after runs were saved without them: a saved configuration that
-/// lacks one reads as what those runs did (`false` for both), not as the new default.
+/// lacks one reads as what those runs did (`false`; `proximal_clip` only for overlapped runs), not
+/// as the new default.
 pub const CHANGED_DEFAULTS: [&str; 2] = ["proximal_clip", "flush_subnormals"];
 
 /// Fields added to [`PpoConfig`] whose default is not what older runs did, set in a saved
