@@ -441,7 +441,11 @@ fn differing_fields(saved: &PpoConfig, planned: &PpoConfig) -> anyhow::Result<Ve
                 for (kk, x) in oa {
                     if ob.get(kk) != Some(x) {
                         let y = ob.get(kk).unwrap_or(&serde_json::Value::Null);
-                        out.push(format!("{k}.{kk}: the run has {}, the file gives {}", shown(x), shown(y)));
+                        out.push(format!(
+                            "{k}.{kk}: the run has {}, the file gives {}",
+                            shown(x),
+                            shown(y)
+                        ));
                     }
                 }
             }

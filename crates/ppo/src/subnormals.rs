@@ -47,7 +47,7 @@ pub fn set_flush_to_zero(on: bool) {
 
 /// Sets (or clears) flush-to-zero on the calling thread and on every thread of the current rayon
 /// pool (the one the caller runs in, else the global one), where the environments step and burn's
-/// kernels run. The mode stays so until changed: [`crate::Trainer::iteration`] sets it from its
+/// kernels run. The mode stays so until changed: [`crate::train::Trainer::iteration`] sets it from its
 /// configuration at the start of every iteration.
 pub fn set_flush_to_zero_in_pool(on: bool) {
     set_flush_to_zero(on);
