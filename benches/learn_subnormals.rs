@@ -39,6 +39,9 @@ fn subnormal_words(bytes: &[u8]) -> (usize, usize) {
     (n, bytes.len() / 4)
 }
 
+/// The two modes, in the order their figures are printed.
+const MODES: [(&str, bool); 2] = [("IEEE subnormals", false), ("flush to zero", true)];
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -91,7 +94,6 @@ fn end_to_end() -> anyhow::Result<()> {
             .unwrap_or(6_usize)
             .max(2),
     );
-    let modes = [("IEEE subnormals", false), ("flush to zero", true)];
     let mut rates = vec![Vec::new(); 2];
     let mut learn = vec![Vec::new(); 2];
     let mut overlap = false;
@@ -100,7 +102,7 @@ fn end_to_end() -> anyhow::Result<()> {
             let m = (k + rep) % 2;
             let mut t = load_run(&run)?.trainer;
             overlap = t.config.overlap;
-            t.config.flush_subnormals = modes[m].1;
+            t.config.flush_subnormals = MODES[m].1;
             t.iteration()?;
             let (started, mut l) = (std::time::Instant::now(), 0.0);
             for _ in 1..iters {
@@ -111,7 +113,7 @@ fn end_to_end() -> anyhow::Result<()> {
             learn[m].push(l / samples * 4096.0);
         }
     }
-    for (m, (label, _)) in modes.iter().enumerate() {
+    for (m, (label, _)) in MODES.iter().enumerate() {
         println!(
             "learn_subnormals/end to end/{label}: {:.0} samples/s (median of {reps}; {:?}), learning {:.3} s per 4096 samples; {} threads, overlap {overlap}",
             median(rates[m].clone()),
@@ -128,8 +130,7 @@ fn update_alone() -> anyhow::Result<()> {
     let reps = reps();
     let run = run_dir()?;
     let mut late = load_run(&run)?.trainer;
-    let mut cfg = late.config.clone();
-    cfg.test_every = 0;
+    let cfg = late.config.clone();
     let rollout = late.collect_rollout()?;
     println!(
         "rollout of {} samples from {} (iteration {})",
@@ -155,15 +156,13 @@ fn update_alone() -> anyhow::Result<()> {
             "{name}: subnormal parameters {} of {}; Adam-state words subnormal: actor {a} of {aw}, critic {c} of {cw}",
             p.0, p.1
         );
-        let modes = [("IEEE subnormals", false), ("flush to zero", true)];
         let mut times = vec![Vec::new(); 2];
         let mut collect = vec![Vec::new(); 2];
         for rep in 0..reps {
             for k in 0..2 {
                 let m = (k + rep) % 2;
                 let mut t = make()?;
-                t.config.flush_subnormals = modes[m].1;
-                set_flush_to_zero_in_pool(modes[m].1);
+                set_flush_to_zero_in_pool(MODES[m].1); // learn_on and collect_rollout keep it
                 t.learn_on(&rollout); // the first update after loading allocates
                 let s = [t.learn_on(&rollout).learn_s, t.learn_on(&rollout).learn_s];
                 times[m].push((s[0] + s[1]) / 2.0);
@@ -171,7 +170,7 @@ fn update_alone() -> anyhow::Result<()> {
                 collect[m].push(r.sim_s + r.inference_s);
             }
         }
-        for (m, (label, _)) in modes.iter().enumerate() {
+        for (m, (label, _)) in MODES.iter().enumerate() {
             println!(
                 "learn_subnormals/{name}/{label}: update of {} samples {:.3} s (median of {reps}; {:?}); collecting a rollout {:.3} s",
                 rollout.len(),

@@ -507,16 +507,19 @@ fn restore_as<E: VecEnvironment>(
 mod tests {
     use super::legacy_config;
 
+    /// `field` of a header's config after reading it as its run trained.
+    fn as_read(json: &str, field: &str) -> Option<serde_json::Value> {
+        let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
+        legacy_config(&mut v);
+        v["config"].get(field).cloned()
+    }
+
     /// A header from before `proximal_clip` existed: an overlapped run used the ratio against the
     /// behaviour policy, so it reads as `false`; a sequential run keeps the default; a header that
     /// has the field keeps it.
     #[test]
     fn headers_without_proximal_clip_read_as_the_objective_they_trained_with() {
-        let read = |json: &str| {
-            let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
-            legacy_config(&mut v);
-            v["config"].get("proximal_clip").cloned()
-        };
+        let read = |json: &str| as_read(json, "proximal_clip");
         assert_eq!(read(r#"{"config": {"overlap": true}}"#), Some(false.into()));
         assert_eq!(read(r#"{"config": {"overlap": false}}"#), None);
         assert_eq!(
@@ -529,11 +532,7 @@ mod tests {
     /// `false`; one that has the field keeps it (the control).
     #[test]
     fn headers_without_flush_subnormals_read_as_the_ieee_runs_they_were() {
-        let read = |json: &str| {
-            let mut v: serde_json::Value = serde_json::from_str(json).unwrap();
-            legacy_config(&mut v);
-            v["config"].get("flush_subnormals").cloned()
-        };
+        let read = |json: &str| as_read(json, "flush_subnormals");
         assert_eq!(read(r#"{"config": {}}"#), Some(false.into()));
         assert_eq!(read(r#"{"config": {"flush_subnormals": true}}"#), Some(true.into()));
     }

@@ -180,18 +180,16 @@ impl Cli {
             Some(path) => {
                 let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
                 if path.extension().is_some_and(|e| e == "json") {
-                    {
-                        let (config, filled) =
-                            PpoConfig::from_saved_json_noting(&text).with_context(|| format!("{}", path.display()))?;
-                        for f in filled {
-                            eprintln!(
-                                "note: {} is read as a run's saved config.json and lacks a field whose default has \
+                    let (config, filled) =
+                        PpoConfig::from_saved_json_noting(&text).with_context(|| format!("{}", path.display()))?;
+                    for f in filled {
+                        eprintln!(
+                            "note: {} is read as a run's saved config.json and lacks a field whose default has \
                              changed since: {f}, as runs saved before it did (set the field to override)",
-                                path.display()
-                            );
-                        }
-                        config
+                            path.display()
+                        );
                     }
+                    config
                 } else {
                     toml::from_str(&text).with_context(|| format!("{}", path.display()))?
                 }

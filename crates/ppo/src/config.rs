@@ -182,28 +182,42 @@ impl PpoConfig {
     }
 }
 
-/// Fields whose default changed after runs were saved without them: a saved configuration that
-/// lacks one reads as what those runs did (`false`; `proximal_clip` only for overlapped runs), not
-/// as the new default.
-pub const CHANGED_DEFAULTS: [&str; 2] = ["proximal_clip", "flush_subnormals"];
-
-/// Fields added to [`PpoConfig`] whose default is not what older runs did, set in a saved
-/// configuration that lacks them to what those runs did:
+/// Fields added to [`PpoConfig`] whose default is not what older runs did. A saved configuration
+/// that lacks one reads it as `false`, what those runs did, where the predicate (on the saved
+/// configuration) says the field mattered to them:
 /// - `proximal_clip`: an overlapped run from before it trained with the ratio against the behaviour
-///   policy, so it reads as `false` (without overlap the field has no effect and keeps its default,
-///   so such runs still equal fresh ones);
-/// - `flush_subnormals`: every run from before it kept IEEE subnormals, so it reads as `false`.
-///
-/// Returns the fields it filled in, as `name = value`.
+///   policy (without overlap the field has no effect and keeps its default, so such runs still
+///   equal fresh ones);
+/// - `flush_subnormals`: every run from before it kept IEEE subnormals.
+pub const CHANGED_DEFAULTS: [ChangedDefault; 2] = [
+    ChangedDefault {
+        field: "proximal_clip",
+        mattered: |c| c.get("overlap") == Some(&serde_json::Value::Bool(true)),
+    },
+    ChangedDefault {
+        field: "flush_subnormals",
+        mattered: |_| true,
+    },
+];
+
+/// A field of [`CHANGED_DEFAULTS`].
+pub struct ChangedDefault {
+    /// The field's name.
+    pub field: &'static str,
+    /// Whether a run saved without the field ran as if it were `false` (given its saved
+    /// configuration).
+    pub mattered: fn(&serde_json::Map<String, serde_json::Value>) -> bool,
+}
+
+/// Sets each of [`CHANGED_DEFAULTS`] that a saved configuration lacks to what its run did; returns
+/// the fields it filled in, as `name = false`.
 pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Value>) -> Vec<String> {
     let mut filled = Vec::new();
-    if !config.contains_key("proximal_clip") && config.get("overlap") == Some(&serde_json::Value::Bool(true)) {
-        config.insert("proximal_clip".into(), serde_json::Value::Bool(false));
-        filled.push("proximal_clip = false".to_string());
-    }
-    if !config.contains_key("flush_subnormals") {
-        config.insert("flush_subnormals".into(), serde_json::Value::Bool(false));
-        filled.push("flush_subnormals = false".to_string());
+    for ChangedDefault { field, mattered } in CHANGED_DEFAULTS {
+        if !config.contains_key(field) && mattered(config) {
+            config.insert(field.into(), serde_json::Value::Bool(false));
+            filled.push(format!("{field} = false"));
+        }
     }
     filled
 }

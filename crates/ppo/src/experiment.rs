@@ -295,6 +295,7 @@ impl Experiment {
         if !differing.is_empty() {
             let changed: Vec<&str> = crate::config::CHANGED_DEFAULTS
                 .into_iter()
+                .map(|c| c.field)
                 .filter(|f| differing.iter().any(|d| d.starts_with(&format!("{f}:"))))
                 .collect();
             let hint = if changed.is_empty() {

@@ -259,7 +259,7 @@ impl<E: VecEnvironment> Trainer<E> {
             }
             let rollout = match self.pending.take() {
                 Some(r) => r,
-                None => self.collect_now()?,
+                None => self.collect_rollout()?,
             };
             let snapshot = self.actor.valid();
             let behaviour = Behaviour {
@@ -300,7 +300,7 @@ impl<E: VecEnvironment> Trainer<E> {
             self.pending = Some(next);
             (rollout, u)
         } else {
-            let rollout = self.collect_now()?;
+            let rollout = self.collect_rollout()?;
             let u = self.learn_on(&rollout);
             (rollout, u)
         };
@@ -423,11 +423,6 @@ impl<E: VecEnvironment> Trainer<E> {
     /// Collects a rollout with the current policy and adds its observations to the normaliser
     /// (the first half of a sequential iteration; the flush-to-zero mode is left as it is).
     pub fn collect_rollout(&mut self) -> anyhow::Result<Rollout> {
-        self.collect_now()
-    }
-
-    /// Collects a rollout with the current policy and adds its observations to the normaliser.
-    fn collect_now(&mut self) -> anyhow::Result<Rollout> {
         let actor = self.actor.valid();
         let behaviour = Behaviour {
             mean: &actor.mean,
