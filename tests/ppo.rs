@@ -856,17 +856,39 @@ fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_pani
     assert!(PpoConfig::default().validate().is_ok());
 }
 
-/// Invariant: without overlap, training is what it was when the walk motion-term experiment was
-/// recorded: the first iterations of its baseline seed 1, rebuilt from its `config.json`, give the
-/// rows of its committed `metrics.csv` to the last bit (so the rollout/update split, and any later
-/// refactor, changes no sequential run).
+/// The recorded sequential walk run this machine's arithmetic can reproduce to the bit. Burn's
+/// matrix products come from gemm, which picks its kernels by what the CPU has: AVX-512 since
+/// `ppo` enables gemm's `x86-v4` feature, else AVX2 with FMA. The two round differently, so each
+/// has its own recording: `walk-avx512`'s sequential seed 1 (subnormals flushed) was trained with
+/// the AVX-512 kernels, `walk-motion`'s baseline seed 1 (IEEE subnormals) with the AVX2 ones,
+/// before the feature was on. `None` on other CPUs (no recording was made with their kernels).
+fn recorded_sequential_walk_run_for_this_cpu() -> Option<&'static str> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Some("docs/experiments/walk-avx512/walk/sequential/seed-1");
+        }
+        if std::arch::is_x86_feature_detected!("fma") {
+            return Some("docs/experiments/walk-motion/walk/baseline/seed-1");
+        }
+    }
+    None
+}
+
+/// Invariant: sequential training is what it was when the recorded walk run was trained: its first
+/// iterations, rebuilt from its `config.json`, give the rows of its committed `metrics.csv` to the
+/// last bit (so the rollout/update split, the Burn-free rollout inference and any later refactor
+/// change no sequential run). The run is the one made with this CPU's matrix kernels
+/// ([`recorded_sequential_walk_run_for_this_cpu`]).
 #[test]
 fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
-    let run =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-motion/walk/baseline/seed-1");
+    let Some(recorded) = recorded_sequential_walk_run_for_this_cpu() else {
+        eprintln!("no walk run was recorded with this CPU's matrix kernels; nothing to reproduce");
+        return;
+    };
+    let run = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(recorded);
     let config = PpoConfig::from_saved_json(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
-    assert!(!config.overlap, "recorded before overlap existed");
-    assert!(!config.flush_subnormals, "recorded before flushing subnormals existed");
+    assert!(!config.overlap, "{recorded} trained sequentially");
     let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     let mut lines = table.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -66,8 +66,9 @@ pub struct UpdateStats {
     pub gradient_allreduce_s: f64,
 }
 
-/// Rows per critic forward when valuing a rollout (large batches are 3× cheaper per row than one
-/// small batch per step, see the `policy_forward` benchmark).
+/// Rows per critic forward when valuing a rollout. Large batches cost less per row than one small
+/// batch per step: Burn's actor forward takes 12 µs a row at 64 rows against 24 µs at 16
+/// (`cargo bench --bench policy_forward`).
 const VALUE_BATCH: usize = 1024;
 
 /// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are

@@ -2,7 +2,8 @@
 //!
 //! # Brief overview
 //! - [`PpoConfig`]: every hyperparameter, DeepMimic's values in the docs.
-//! - [`policy`]: actor and critic MLPs and the Gaussian log-density.
+//! - [`policy`]: actor and critic MLPs and the Gaussian log-density; [`inference`]: a frozen copy of
+//!   a network for rollouts and evaluations, without Burn's tensors.
 //! - [`gae`]: advantages with typed endings (falls are terminal, time limits bootstrap).
 //! - [`update`]: clipped surrogate, value and bound losses, global gradient-norm clipping.
 //! - [`normalizer`]: running observation statistics, frozen after a budget, phase kept fixed.
@@ -15,12 +16,13 @@
 //!
 //! # Backend
 //! Burn 0.22 with the pure-Rust `flex` CPU backend (no system libraries; `ndarray` would double the
-//! build and is slower at small batches, `../shared/docs/rust-stack.md` §3). Rollouts use it too:
-//! `cargo bench --bench policy_forward` on this project's 2-core machine gives, for DeepMimic's
-//! 197-1024-512-36 actor, Burn 74 µs vs a plain f32 forward 61 µs at batch 1, but 556 µs vs 940 µs at
-//! batch 16 (one control step of the default 16 environments) and 1.76 ms vs 4.46 ms at batch 64. The
-//! rollout makes one batched actor forward per control step and evaluates the critic once per
-//! iteration in batches of 1024.
+//! build and is slower at small batches, `../shared/docs/rust-stack.md` §3). Its matrix products
+//! come from the `gemm` crate, built with its AVX-512 kernels (`x86-v4`; CPUs without AVX-512 get
+//! the AVX2 ones). Rollouts and evaluations run the actor through [`inference::FrozenMlp`], the same
+//! gemm kernel on plain buffers, bit-identical to Burn's forward: `cargo bench --bench
+//! policy_forward` gives 258 µs against Burn's 379 µs for DeepMimic's 197-1024-512-36 actor at
+//! batch 16 (one control step of the default 16 environments). The learner evaluates the critic
+//! once per iteration in batches of 1024.
 //!
 //! # Differences from DeepMimic's learner, on purpose
 //! Adam instead of momentum SGD by default (SGD is `optimizer = { kind = "sgd", momentum = 0.9 }`),
@@ -39,6 +41,7 @@ pub mod envs;
 pub mod evaluate;
 pub mod experiment;
 pub mod gae;
+pub mod inference;
 pub mod learn;
 pub mod metrics;
 pub mod normalizer;

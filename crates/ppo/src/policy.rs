@@ -81,6 +81,11 @@ impl Mlp {
         }
         self.head.forward(h)
     }
+
+    /// The linear layers in order: the hidden ones, then the head.
+    pub(crate) fn linears(&self) -> impl Iterator<Item = &Linear> {
+        self.layers.iter().chain(std::iter::once(&self.head))
+    }
 }
 
 /// The policy: mean network plus log standard deviation (normalised action units).

@@ -13,9 +13,10 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
 use crate::gae::Ending;
+use crate::inference::{FrozenMlp, Scratch};
 use crate::normalizer::Normalizer;
-use crate::policy::Mlp;
-use crate::update::{tensor2, to_vec};
+use crate::policy::Actor;
+use crate::update::to_vec;
 
 /// One iteration's experience. Row `t · num_envs + e` is control step `t` of environment `e`.
 #[derive(Clone, Debug, PartialEq)]
@@ -58,13 +59,24 @@ pub struct Rollout {
     pub inference_s: f64,
 }
 
-/// The policy a rollout samples from: a mean network (on a non-autodiff device) and per-dimension
+/// The policy a rollout samples from: a frozen copy of the mean network and per-dimension
 /// standard deviations.
-pub struct Behaviour<'a> {
+pub struct Behaviour {
     /// Mean network `[batch, d_obs] → [batch, d_act]`.
-    pub mean: &'a Mlp,
+    pub mean: FrozenMlp,
     /// Log standard deviation per action dimension, `[d_act]`.
     pub log_std: Vec<f32>,
+}
+
+impl Behaviour {
+    /// A copy of `actor` as it is now (with or without gradients).
+    #[must_use]
+    pub fn of(actor: &Actor) -> Behaviour {
+        Behaviour {
+            mean: FrozenMlp::of(&actor.mean),
+            log_std: to_vec(actor.log_std.val()),
+        }
+    }
 }
 
 /// Collects `num_steps` steps of every environment under `policy`, from fresh resets. Returns the
@@ -73,14 +85,14 @@ pub struct Behaviour<'a> {
 /// Actions are `μ(o) + σ·ξ` with ξ standard normal drawn from `rng` in row order.
 pub fn collect<E: VecEnvironment>(
     envs: &mut E,
-    policy: &Behaviour<'_>,
+    policy: &Behaviour,
     normalizer: &Normalizer,
     rng: &mut ChaCha8Rng,
     num_steps: usize,
 ) -> anyhow::Result<(Rollout, Vec<f32>)> {
     let (n, d_obs, d_act) = (envs.num_envs(), envs.observation_len(), envs.action_len());
     let total = n * num_steps;
-    let inference = burn::tensor::Device::default();
+    let mut scratch = Scratch::default();
     let std: Vec<f32> = policy.log_std.iter().map(|l| l.exp()).collect();
     let log_norm_const: f32 =
         policy.log_std.iter().sum::<f32>() + 0.5 * d_act as f32 * (2.0 * std::f32::consts::PI).ln();
@@ -115,7 +127,7 @@ pub fn collect<E: VecEnvironment>(
         let o = &mut r.obs[rows.start * d_obs..rows.end * d_obs];
         o.copy_from_slice(envs.observations());
         normalizer.apply(o);
-        let mu = to_vec(policy.mean.forward(tensor2(o, n, d_obs, &inference)));
+        let mu = policy.mean.forward(o, n, &mut scratch);
         for i in 0..n {
             let mut sq = 0.0_f32;
             for k in 0..d_act {

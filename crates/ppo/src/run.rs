@@ -135,8 +135,9 @@ pub fn evaluate_trainer(
     crate::subnormals::set_flush_to_zero_in_pool(c.flush_subnormals);
     let mut env = env_config(c);
     env.reward = env.reward.with_motion(false);
+    let mut policy = trainer.mean_policy();
     evaluate(skeleton, clip, &env, c.test_episode_s, episodes, &mut |obs| {
-        trainer.act_deterministic(obs)
+        policy.act(obs).to_vec()
     })
 }
 

@@ -7,7 +7,6 @@
 //! lets a resumed run follow the uninterrupted one exactly. A segment that is still running when the
 //! iteration ends is bootstrapped like a time limit.
 
-use burn::module::Module;
 use burn::optim::{AdamConfig, ModuleOptimizer, SgdConfig, momentum::MomentumConfig};
 use burn::tensor::Device;
 use rand::SeedableRng;
@@ -17,11 +16,11 @@ use std::sync::Arc;
 use crate::collective::{Collective, Single, Traffic, rank_seed};
 use crate::config::{OptimizerConfig, PpoConfig};
 use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
+use crate::inference::{FrozenMlp, Scratch};
 use crate::learn::{Networks, UpdateStats, update};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic};
 use crate::rollout::{Behaviour, Rollout, collect};
-use crate::update::{tensor2, to_vec};
 
 /// Values are `VALUE_OFFSET + VALUE_SCALE · v_n`: DeepMimic's normalisation for rewards in [0, 1]
 /// and γ = 0.95 (bounds [0, 20]). Recomputed from γ in [`Trainer::new`].
@@ -261,11 +260,7 @@ impl<E: VecEnvironment> Trainer<E> {
                 Some(r) => r,
                 None => self.collect_rollout()?,
             };
-            let snapshot = self.actor.valid();
-            let behaviour = Behaviour {
-                mean: &snapshot.mean,
-                log_std: to_vec(snapshot.log_std.val()),
-            };
+            let behaviour = Behaviour::of(&self.actor);
             let bounds = (self.low.as_slice(), self.high.as_slice());
             let (next, u) = rayon::join(
                 || {
@@ -423,11 +418,7 @@ impl<E: VecEnvironment> Trainer<E> {
     /// Collects a rollout with the current policy and adds its observations to the normaliser
     /// (the first half of a sequential iteration; the flush-to-zero mode is left as it is).
     pub fn collect_rollout(&mut self) -> anyhow::Result<Rollout> {
-        let actor = self.actor.valid();
-        let behaviour = Behaviour {
-            mean: &actor.mean,
-            log_std: to_vec(actor.log_std.val()),
-        };
+        let behaviour = Behaviour::of(&self.actor);
         let (rollout, obs_raw) = collect(
             &mut self.envs,
             &behaviour,
@@ -473,17 +464,46 @@ impl<E: VecEnvironment> Trainer<E> {
     }
 
     /// Mean actions for `obs_raw` (`[rows, d_obs]`, unnormalised): the deterministic policy.
+    /// Copies the network for every call; [`Trainer::mean_policy`] copies it once.
     #[must_use]
     pub fn act_deterministic(&self, obs_raw: &[f32]) -> Vec<f32> {
-        let d_obs = self.envs.observation_len();
-        let mut o = obs_raw.to_vec();
-        self.normalizer.apply(&mut o);
-        let actor = self.actor.valid();
-        to_vec(
-            actor
-                .mean
-                .forward(tensor2(&o, o.len() / d_obs, d_obs, &Device::default())),
-        )
+        self.mean_policy().act(obs_raw).to_vec()
+    }
+
+    /// The deterministic policy as it is now (the normaliser and a copy of the mean network), for
+    /// many steps of evaluation.
+    #[must_use]
+    pub fn mean_policy(&self) -> MeanPolicy {
+        MeanPolicy {
+            normalizer: self.normalizer.clone(),
+            mean: FrozenMlp::of(&self.actor.mean),
+            obs: Vec::new(),
+            scratch: Scratch::default(),
+        }
+    }
+}
+
+/// A trainer's deterministic policy frozen at one moment ([`Trainer::mean_policy`]): raw
+/// observations are normalised, then the mean network gives the actions.
+pub struct MeanPolicy {
+    normalizer: Normalizer,
+    mean: FrozenMlp,
+    obs: Vec<f32>,
+    scratch: Scratch,
+}
+
+impl MeanPolicy {
+    /// Mean actions `[rows, d_act]` for `obs_raw` (`[rows, d_obs]`, unnormalised).
+    ///
+    /// # Panics
+    /// If `obs_raw` is not a whole number of observations.
+    pub fn act(&mut self, obs_raw: &[f32]) -> &[f32] {
+        let d_obs = self.mean.d_input();
+        assert_eq!(obs_raw.len() % d_obs, 0, "observations of {d_obs} floats each");
+        self.obs.clear();
+        self.obs.extend_from_slice(obs_raw);
+        self.normalizer.apply(&mut self.obs);
+        self.mean.forward(&self.obs, obs_raw.len() / d_obs, &mut self.scratch)
     }
 }
 

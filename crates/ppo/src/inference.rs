@@ -1,0 +1,244 @@
+//! Policy inference without Burn's tensors: [`FrozenMlp`], a copy of an [`Mlp`]'s weights taken
+//! once per rollout, and a forward pass over caller-owned buffers ([`Scratch`]).
+//!
+//! A rollout makes one actor forward per control step on a batch of 16 observations. Burn spends
+//! most of such a call outside the arithmetic: it copies the input into a tensor, allocates every
+//! layer's output, adds the bias and applies the ReLU as separate passes, and splits the 16 × 512 ×
+//! 1024 product over the rayon pool that the learner is using at the same time (`overlap`). This
+//! forward calls the same kernel Burn's flex backend calls, `gemm::gemm` with the same strides and
+//! scaling (`dst = 1·(x·W)`, `dst` not read), on one thread, then adds the bias and applies Burn's
+//! ReLU (`x` where `x > 0` or NaN, else 0) in place. The outputs are therefore Burn's to the bit
+//! (`frozen_forward_is_burns_forward_to_the_bit`), so switching rollouts to it changed no run, and
+//! after the first call of a given batch size it allocates nothing.
+//!
+//! # Shapes
+//! - input: `[rows, d_input]` row-major;
+//! - output: `[rows, d_output]` row-major.
+
+use burn::nn::Linear;
+
+use crate::policy::Mlp;
+use crate::update::to_vec;
+
+/// One linear layer's weights: `weight` is `[d_in, d_out]` row-major (Burn's layout), `bias` `[d_out]`.
+#[derive(Clone, Debug)]
+struct Dense {
+    weight: Vec<f32>,
+    bias: Vec<f32>,
+    d_in: usize,
+    d_out: usize,
+}
+
+impl Dense {
+    fn of(l: &Linear) -> Dense {
+        let [d_in, d_out] = l.weight.val().dims();
+        let bias = l.bias.as_ref().map_or_else(|| vec![0.0; d_out], |b| to_vec(b.val()));
+        Dense {
+            weight: to_vec(l.weight.val()),
+            bias,
+            d_in,
+            d_out,
+        }
+    }
+
+    /// `out = x · W + b` for `rows` rows of `x` (`[rows, d_in]`); `out` is `[rows, d_out]`.
+    fn apply(&self, x: &[f32], rows: usize, out: &mut [f32]) {
+        matmul(x, &self.weight, out, rows, self.d_in, self.d_out);
+        for row in out.chunks_exact_mut(self.d_out) {
+            for (o, b) in row.iter_mut().zip(&self.bias) {
+                *o += b;
+            }
+        }
+    }
+}
+
+/// `out = x · w` with `x` `[m, k]`, `w` `[k, n]` and `out` `[m, n]`, all row-major and contiguous,
+/// on the calling thread.
+#[allow(unsafe_code)]
+fn matmul(x: &[f32], w: &[f32], out: &mut [f32], m: usize, k: usize, n: usize) {
+    assert!(
+        x.len() == m * k && w.len() == k * n && out.len() == m * n,
+        "matmul shapes"
+    );
+    if m == 0 || n == 0 {
+        return;
+    }
+    let (k_i, n_i) = (k as isize, n as isize);
+    // SAFETY: the three slices hold exactly m·k, k·n and m·n floats (asserted above); the strides
+    // below (row stride = width, column stride 1) address each inside those bounds; `out` is
+    // borrowed mutably, so it overlaps neither input; with `read_dst = false` gemm writes `out`
+    // without reading it.
+    unsafe {
+        gemm::gemm(
+            m,
+            n,
+            k,
+            out.as_mut_ptr(),
+            1,
+            n_i,
+            false,
+            x.as_ptr(),
+            1,
+            k_i,
+            w.as_ptr(),
+            1,
+            n_i,
+            0.0_f32,
+            1.0_f32,
+            false,
+            false,
+            false,
+            gemm::Parallelism::None,
+        );
+    }
+}
+
+/// Burn flex's ReLU: `x` where `x > 0` or `x` is NaN (NaN propagates), else 0.
+fn relu_in_place(xs: &mut [f32]) {
+    for x in xs {
+        if !(x.is_nan() || *x > 0.0) {
+            *x = 0.0;
+        }
+    }
+}
+
+/// A frozen copy of an [`Mlp`]: hidden layers with ReLU, then the linear head.
+#[derive(Clone, Debug)]
+pub struct FrozenMlp {
+    layers: Vec<Dense>,
+}
+
+/// Buffers a [`FrozenMlp::forward`] writes its layers' outputs to; reused across calls, they grow
+/// only when the batch does.
+#[derive(Clone, Debug, Default)]
+pub struct Scratch {
+    buffers: [Vec<f32>; 2],
+}
+
+impl FrozenMlp {
+    /// Copies `mlp`'s current weights (on any device; a module with gradients is read as it is).
+    #[must_use]
+    pub fn of(mlp: &Mlp) -> FrozenMlp {
+        FrozenMlp {
+            layers: mlp.linears().map(Dense::of).collect(),
+        }
+    }
+
+    /// Input width.
+    #[must_use]
+    pub fn d_input(&self) -> usize {
+        self.layers.first().map_or(0, |l| l.d_in)
+    }
+
+    /// Output width.
+    #[must_use]
+    pub fn d_output(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.d_out)
+    }
+
+    /// The network's output for `rows` rows of `x` (`[rows, d_input]`), `[rows, d_output]`,
+    /// written into `scratch`.
+    ///
+    /// # Panics
+    /// If `x` does not hold `rows × d_input` floats.
+    pub fn forward<'s>(&self, x: &[f32], rows: usize, scratch: &'s mut Scratch) -> &'s [f32] {
+        assert_eq!(
+            x.len(),
+            rows * self.d_input(),
+            "FrozenMlp::forward: {} floats for {rows} rows of {}",
+            x.len(),
+            self.d_input()
+        );
+        let [a, b] = &mut scratch.buffers;
+        let last = self.layers.len() - 1;
+        for (i, layer) in self.layers.iter().enumerate() {
+            // Layer i reads the input (i = 0) or the other buffer, and writes buffer i mod 2.
+            let (src, dst) = if i % 2 == 0 { (&*b, &mut *a) } else { (&*a, &mut *b) };
+            let input: &[f32] = if i == 0 { x } else { &src[..rows * layer.d_in] };
+            dst.resize(rows * layer.d_out, 0.0);
+            layer.apply(input, rows, dst);
+            if i < last {
+                relu_in_place(dst);
+            }
+        }
+        &scratch.buffers[last % 2]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::tensor::Device;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use super::*;
+    use crate::policy::MlpConfig;
+    use crate::update::tensor2;
+
+    fn net(d_in: usize, hidden: &[usize], d_out: usize, seed: u64) -> Mlp {
+        MlpConfig {
+            d_input: d_in,
+            hidden: hidden.to_vec(),
+            d_output: d_out,
+            head_init_scale: None,
+        }
+        .init(&Device::default(), &mut ChaCha8Rng::seed_from_u64(seed))
+    }
+
+    fn inputs(rows: usize, d: usize, seed: u64) -> Vec<f32> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        (0..rows * d).map(|_| rng.random_range(-3.0_f32..3.0)).collect()
+    }
+
+    /// DeepMimic's actor at the batch sizes a rollout (16), an evaluation (8, then fewer as episodes
+    /// end), a single step and the learner's value batches (1024) use: every output bit equals
+    /// Burn's, including the 16 × 512 × 1024 product that Burn splits over the pool.
+    #[test]
+    fn frozen_forward_is_burns_forward_to_the_bit() {
+        let mlp = net(197, &[1024, 512], 36, 3);
+        let frozen = FrozenMlp::of(&mlp);
+        let mut scratch = Scratch::default();
+        for rows in [16, 8, 3, 1, 1024, 16] {
+            let x = inputs(rows, 197, rows as u64);
+            let burn = to_vec(mlp.forward(tensor2(&x, rows, 197, &Device::default())));
+            let ours = frozen.forward(&x, rows, &mut scratch);
+            assert_eq!(ours.len(), rows * 36);
+            let differ = burn
+                .iter()
+                .zip(ours)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(differ, 0, "{differ} of {} outputs differ at {rows} rows", burn.len());
+        }
+    }
+
+    /// The control for the test above: a copy of a different network (another seed) gives
+    /// different outputs, so a comparison of outputs can fail; and one scratch serves networks of
+    /// different widths in turn.
+    #[test]
+    fn copies_of_different_networks_give_different_outputs() {
+        let (one, other) = (net(5, &[7, 4], 3, 1), net(5, &[7, 4], 3, 2));
+        let x = inputs(4, 5, 9);
+        let mut scratch = Scratch::default();
+        let frozen = FrozenMlp::of(&one);
+        let ours = frozen.forward(&x, 4, &mut scratch).to_vec();
+        let theirs = FrozenMlp::of(&other).forward(&x, 4, &mut scratch).to_vec();
+        assert!(theirs.iter().zip(&ours).all(|(a, b)| a != b), "{theirs:?} vs {ours:?}");
+        let wide = FrozenMlp::of(&net(5, &[64], 2, 3));
+        assert_eq!(wide.forward(&x, 4, &mut scratch).len(), 8);
+        assert_eq!(frozen.forward(&x, 4, &mut scratch), ours.as_slice());
+        assert_eq!((frozen.d_input(), frozen.d_output()), (5, 3));
+    }
+
+    /// Burn's ReLU: negatives and −0 become +0, NaN passes through.
+    #[test]
+    fn relu_matches_burns_on_signed_zero_and_nan() {
+        let mut xs = [-1.0_f32, -0.0, 0.0, 2.5, f32::NAN];
+        relu_in_place(&mut xs);
+        assert_eq!(
+            xs[..4].iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            [0, 0, 0, 2.5_f32.to_bits()]
+        );
+        assert!(xs[4].is_nan());
+    }
+}
