@@ -861,48 +861,59 @@ fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_pani
 /// `ppo` enables gemm's `x86-v4` feature, else AVX2 with FMA. The two round differently, so each
 /// has its own recording: `walk-avx512`'s sequential seed 1 (subnormals flushed) was trained with
 /// the AVX-512 kernels, `walk-motion`'s baseline seed 1 (IEEE subnormals) with the AVX2 ones,
-/// before the feature was on. `None` on other CPUs (no recording was made with their kernels).
-fn recorded_sequential_walk_run_for_this_cpu() -> Option<&'static str> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return Some("docs/experiments/walk-avx512/walk/sequential/seed-1");
-        }
-        if std::arch::is_x86_feature_detected!("fma") {
-            return Some("docs/experiments/walk-motion/walk/baseline/seed-1");
-        }
+/// before the feature was on. (gemm also sizes its blocks from the caches, so a machine with other
+/// caches may round differently again; both recordings come from 2-core VMs of this project's kind.)
+/// Returns the one this machine can reproduce and the other.
+#[cfg(target_arch = "x86_64")]
+fn recorded_sequential_walk_runs() -> (&'static str, &'static str) {
+    const AVX512: &str = "docs/experiments/walk-avx512/walk/sequential/seed-1";
+    const AVX2: &str = "docs/experiments/walk-motion/walk/baseline/seed-1";
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        (AVX512, AVX2)
+    } else {
+        assert!(
+            std::arch::is_x86_feature_detected!("fma"),
+            "no walk run was recorded with this CPU's kernels"
+        );
+        (AVX2, AVX512)
     }
-    None
 }
 
 /// Invariant: sequential training is what it was when the recorded walk run was trained: its first
 /// iterations, rebuilt from its `config.json`, give the rows of its committed `metrics.csv` to the
-/// last bit (so the rollout/update split, the Burn-free rollout inference and any later refactor
-/// change no sequential run). The run is the one made with this CPU's matrix kernels
-/// ([`recorded_sequential_walk_run_for_this_cpu`]).
+/// last bit (so the rollout/update split and any later refactor change no sequential run). The run
+/// is the one made with this machine's matrix kernels ([`recorded_sequential_walk_runs`]); the
+/// control is the other recording, whose first iteration this machine does not reproduce.
 #[test]
+#[cfg_attr(not(target_arch = "x86_64"), ignore = "recorded with x86 kernels only")]
 fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
-    let Some(recorded) = recorded_sequential_walk_run_for_this_cpu() else {
-        eprintln!("no walk run was recorded with this CPU's matrix kernels; nothing to reproduce");
-        return;
-    };
-    let run = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(recorded);
-    let config = PpoConfig::from_saved_json(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
-    assert!(!config.overlap, "{recorded} trained sequentially");
-    let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    let mut lines = table.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let column = |row: &str, name: &str| -> f64 {
-        let i = header.iter().position(|h| *h == name).unwrap();
-        row.split(',').nth(i).unwrap().parse().unwrap()
-    };
-    // In a pool of its own: trainers that flush subnormals (the default) set the mode on the
-    // workers of the pool they run in, and other tests' trainers share the global one.
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-    pool.install(|| {
-        let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
-        for row in lines.take(2) {
-            let (s, _) = trainer.iteration().unwrap();
+    #[cfg(target_arch = "x86_64")]
+    {
+        let (this_machine, other) = recorded_sequential_walk_runs();
+        let first_rows = |recorded: &str, rows: usize| {
+            let run = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(recorded);
+            let config =
+                PpoConfig::from_saved_json(&std::fs::read_to_string(run.join("config.json")).unwrap()).unwrap();
+            assert!(!config.overlap, "{recorded} trained sequentially");
+            let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+            let mut lines = table.lines();
+            let header: Vec<String> = lines.next().unwrap().split(',').map(str::to_owned).collect();
+            let recorded_rows: Vec<String> = lines.take(rows).map(str::to_owned).collect();
+            // In a pool of its own: trainers that flush subnormals set the mode on the workers of
+            // the pool they run in, and other tests' trainers share the global one.
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+            let stats = pool.install(|| {
+                let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
+                (0..rows).map(|_| trainer.iteration().unwrap().0).collect::<Vec<_>>()
+            });
+            (header, recorded_rows, stats)
+        };
+        let column = |header: &[String], row: &str, name: &str| -> f64 {
+            let i = header.iter().position(|h| h == name).unwrap();
+            row.split(',').nth(i).unwrap().parse().unwrap()
+        };
+        let (header, rows, stats) = first_rows(this_machine, 2);
+        for (row, s) in rows.iter().zip(&stats) {
             for (name, got) in [
                 ("train_return", s.train_return),
                 ("mean_reward", s.mean_reward),
@@ -911,9 +922,67 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
                 ("approx_kl", s.approx_kl),
                 ("pose", s.reward_terms[0]),
             ] {
-                assert_eq!(f64::from(got), column(row, name), "iteration {}: {name}", s.iteration);
+                assert_eq!(
+                    f64::from(got),
+                    column(&header, row, name),
+                    "iteration {}: {name}",
+                    s.iteration
+                );
             }
-            assert_eq!(s.segments as f64, column(row, "segments"));
+            assert_eq!(s.segments as f64, column(&header, row, "segments"));
+        }
+        let (header, rows, stats) = first_rows(other, 1);
+        assert_ne!(
+            f64::from(stats[0].train_return),
+            column(&header, &rows[0], "train_return"),
+            "{other} was recorded with other kernels, yet this machine reproduced it"
+        );
+    }
+}
+
+/// Invariant: rollouts run the actor through `ppo::inference::FrozenMlp`, and its outputs are
+/// Burn's forward to the bit not only at initialisation but after Adam has moved DeepMimic-sized
+/// networks for a few iterations, on the observations a walk rollout sees: at one control step's
+/// 16 rows and at all of a rollout's.
+#[test]
+fn the_rollout_forward_is_burns_forward_to_the_bit_after_training() {
+    use burn::module::Module;
+    use burn::tensor::{Device, Tensor, TensorData};
+    let config = PpoConfig {
+        clip: "walk".into(),
+        num_envs: 16,
+        num_steps: 16,
+        minibatch_size: 64,
+        ..PpoConfig::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    pool.install(|| {
+        let (mut trainer, _, _) = ppo::run::build_trainer(&config).unwrap();
+        let initial = ppo::inference::FrozenMlp::of(&trainer.actor.mean);
+        for _ in 0..3 {
+            trainer.iteration().unwrap();
+        }
+        let rollout = trainer.collect_rollout().unwrap();
+        let frozen = ppo::inference::FrozenMlp::of(&trainer.actor.mean);
+        let actor = trainer.actor.valid();
+        let mut scratch = ppo::inference::Scratch::default();
+        for rows in [16, rollout.len()] {
+            let x = &rollout.obs[..rows * rollout.d_obs];
+            let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [rows, rollout.d_obs]), &Device::default());
+            let burn = actor.mean.forward(t).into_data().as_slice::<f32>().unwrap().to_vec();
+            let ours = frozen.forward(x, rows, &mut scratch).to_vec();
+            let differ = burn
+                .iter()
+                .zip(&ours)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(differ, 0, "{differ} of {} outputs differ at {rows} rows", burn.len());
+            // The weights did move: the copy taken before training gives other outputs.
+            let before = initial.forward(x, rows, &mut scratch);
+            assert!(
+                before.iter().zip(&ours).any(|(a, b)| a != b),
+                "training moved no weight"
+            );
         }
     });
 }

@@ -8,8 +8,10 @@
 //! forward calls the same kernel Burn's flex backend calls, `gemm::gemm` with the same strides and
 //! scaling (`dst = 1·(x·W)`, `dst` not read), on one thread, then adds the bias and applies Burn's
 //! ReLU (`x` where `x > 0` or NaN, else 0) in place. The outputs are therefore Burn's to the bit
-//! (`frozen_forward_is_burns_forward_to_the_bit`), so switching rollouts to it changed no run, and
-//! after the first call of a given batch size it allocates nothing.
+//! (`frozen_forward_is_burns_forward_to_the_bit` here, and `tests/ppo.rs`'s
+//! `the_rollout_forward_is_burns_forward_to_the_bit_after_training` on trained weights), so
+//! switching rollouts to it changed no run. After the first call at a batch size it allocates
+//! nothing (`the_forward_allocates_nothing_after_its_first_call`).
 //!
 //! # Shapes
 //! - input: `[rows, d_input]` row-major;
@@ -20,11 +22,13 @@ use burn::nn::Linear;
 use crate::policy::Mlp;
 use crate::update::to_vec;
 
-/// One linear layer's weights: `weight` is `[d_in, d_out]` row-major (Burn's layout), `bias` `[d_out]`.
+/// One linear layer's weights: `weight` is `[d_in, d_out]` row-major (Burn's layout), `bias` `[d_out]`
+/// if the layer has one (without, Burn adds nothing, so neither does this: `+0.0` would turn `−0`
+/// into `+0`).
 #[derive(Clone, Debug)]
 struct Dense {
     weight: Vec<f32>,
-    bias: Vec<f32>,
+    bias: Option<Vec<f32>>,
     d_in: usize,
     d_out: usize,
 }
@@ -32,10 +36,9 @@ struct Dense {
 impl Dense {
     fn of(l: &Linear) -> Dense {
         let [d_in, d_out] = l.weight.val().dims();
-        let bias = l.bias.as_ref().map_or_else(|| vec![0.0; d_out], |b| to_vec(b.val()));
         Dense {
             weight: to_vec(l.weight.val()),
-            bias,
+            bias: l.bias.as_ref().map(|b| to_vec(b.val())),
             d_in,
             d_out,
         }
@@ -44,9 +47,11 @@ impl Dense {
     /// `out = x · W + b` for `rows` rows of `x` (`[rows, d_in]`); `out` is `[rows, d_out]`.
     fn apply(&self, x: &[f32], rows: usize, out: &mut [f32]) {
         matmul(x, &self.weight, out, rows, self.d_in, self.d_out);
-        for row in out.chunks_exact_mut(self.d_out) {
-            for (o, b) in row.iter_mut().zip(&self.bias) {
-                *o += b;
+        if let Some(bias) = &self.bias {
+            for row in out.chunks_exact_mut(self.d_out) {
+                for (o, b) in row.iter_mut().zip(bias) {
+                    *o += b;
+                }
             }
         }
     }
@@ -190,25 +195,71 @@ mod tests {
         (0..rows * d).map(|_| rng.random_range(-3.0_f32..3.0)).collect()
     }
 
+    /// Row by row, each output summed over the inputs in order, then the bias: the same function
+    /// as [`FrozenMlp::forward`], summed in another order.
+    fn in_order(frozen: &FrozenMlp, x: &[f32], rows: usize) -> Vec<f32> {
+        let mut h = x.to_vec();
+        for (i, l) in frozen.layers.iter().enumerate() {
+            let mut out = vec![0.0_f32; rows * l.d_out];
+            for r in 0..rows {
+                for o in 0..l.d_out {
+                    let mut acc = 0.0_f32;
+                    for k in 0..l.d_in {
+                        acc += h[r * l.d_in + k] * l.weight[k * l.d_out + o];
+                    }
+                    acc += l.bias.as_ref().map_or(0.0, |b| b[o]);
+                    out[r * l.d_out + o] = if i + 1 < frozen.layers.len() { acc.max(0.0) } else { acc };
+                }
+            }
+            h = out;
+        }
+        h
+    }
+
     /// DeepMimic's actor at the batch sizes a rollout (16), an evaluation (8, then fewer as episodes
     /// end), a single step and the learner's value batches (1024) use: every output bit equals
-    /// Burn's, including the 16 × 512 × 1024 product that Burn splits over the pool.
+    /// Burn's, including the 16 × 512 × 1024 product that Burn splits over the pool. The control:
+    /// summing in input order instead gives the same numbers to 1e-4 but not the same bits, so the
+    /// comparison tells summation orders apart.
     #[test]
     fn frozen_forward_is_burns_forward_to_the_bit() {
         let mlp = net(197, &[1024, 512], 36, 3);
         let frozen = FrozenMlp::of(&mlp);
         let mut scratch = Scratch::default();
+        let differing = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
         for rows in [16, 8, 3, 1, 1024, 16] {
             let x = inputs(rows, 197, rows as u64);
             let burn = to_vec(mlp.forward(tensor2(&x, rows, 197, &Device::default())));
             let ours = frozen.forward(&x, rows, &mut scratch);
             assert_eq!(ours.len(), rows * 36);
-            let differ = burn
-                .iter()
-                .zip(ours)
-                .filter(|(a, b)| a.to_bits() != b.to_bits())
-                .count();
+            let differ = differing(&burn, ours);
             assert_eq!(differ, 0, "{differ} of {} outputs differ at {rows} rows", burn.len());
+        }
+        let x = inputs(16, 197, 16);
+        let burn = to_vec(mlp.forward(tensor2(&x, 16, 197, &Device::default())));
+        let plain = in_order(&frozen, &x, 16);
+        let worst = burn
+            .iter()
+            .zip(&plain)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0_f32, f32::max);
+        assert!(worst < 1e-4, "summed in order: off by {worst}");
+        assert!(differing(&burn, &plain) > 0, "summing in input order gave Burn's bits");
+    }
+
+    /// After the first call at a batch size, calls at that size or smaller reuse the scratch
+    /// buffers: same addresses, same capacities (nothing is allocated per rollout step).
+    #[test]
+    fn the_forward_allocates_nothing_after_its_first_call() {
+        let frozen = FrozenMlp::of(&net(197, &[1024, 512], 36, 4));
+        let mut scratch = Scratch::default();
+        let x = inputs(16, 197, 5);
+        frozen.forward(&x, 16, &mut scratch);
+        let buffers = |s: &Scratch| s.buffers.each_ref().map(|b| (b.as_ptr(), b.capacity()));
+        let first = buffers(&scratch);
+        for rows in [16, 16, 8, 1, 16] {
+            frozen.forward(&x[..rows * 197], rows, &mut scratch);
+            assert_eq!(buffers(&scratch), first, "at {rows} rows");
         }
     }
 

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use kinematics::math::angle_between;
 use ppo::run::{LoadedRun, env_config, load_run};
+use ppo::train::MeanPolicy;
 use sim::{ImitationEnv, StepOutcome};
 
 /// Where the reference ghost is drawn.
@@ -88,6 +89,8 @@ pub struct PolicyRunner {
     pub source: PathBuf,
     /// The checkpoint: configuration, counters, weights.
     pub run: LoadedRun,
+    /// The checkpoint's deterministic policy, copied once at load (every step runs it).
+    policy: MeanPolicy,
     /// The environment.
     pub env: ImitationEnv,
     obs: Vec<f32>,
@@ -142,6 +145,7 @@ impl PolicyRunner {
             source: path.to_owned(),
             obs: vec![0.0; env.observation_len()],
             env,
+            policy: run.trainer.mean_policy(),
             run,
             playing: true,
             speed: 1.0,
@@ -187,8 +191,8 @@ impl PolicyRunner {
         if self.finished {
             self.reset();
         }
-        let action = self.run.trainer.act_deterministic(&self.obs);
-        let result = match self.env.step(&action, &mut self.obs) {
+        let action = self.policy.act(&self.obs);
+        let result = match self.env.step(action, &mut self.obs) {
             Ok(r) => r,
             Err(e) => {
                 // A policy that outputs NaN: end the episode as diverged rather than crash.
