@@ -947,7 +947,7 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
 #[test]
 fn the_rollout_forward_is_burns_forward_to_the_bit_after_training() {
     use burn::module::Module;
-    use burn::tensor::{Device, Tensor, TensorData};
+    use ppo::update::{tensor2, to_vec};
     let config = PpoConfig {
         clip: "walk".into(),
         num_envs: 16,
@@ -968,8 +968,7 @@ fn the_rollout_forward_is_burns_forward_to_the_bit_after_training() {
         let mut scratch = ppo::inference::Scratch::default();
         for rows in [16, rollout.len()] {
             let x = &rollout.obs[..rows * rollout.d_obs];
-            let t = Tensor::<2>::from_data(TensorData::new(x.to_vec(), [rows, rollout.d_obs]), &Device::default());
-            let burn = actor.mean.forward(t).into_data().as_slice::<f32>().unwrap().to_vec();
+            let burn = to_vec(actor.mean.forward(tensor2(x, rows, rollout.d_obs, &Default::default())));
             let ours = frozen.forward(x, rows, &mut scratch).to_vec();
             let differ = burn
                 .iter()

@@ -424,7 +424,7 @@ pub struct LoadedRun {
     pub checkpoint: PathBuf,
     /// Its header (configuration, sample and iteration counters).
     pub header: checkpoint::Header,
-    /// The restored trainer; [`Trainer::act_deterministic`] is the policy.
+    /// The restored trainer; [`Trainer::mean_policy`] is the policy.
     pub trainer: Trainer<ImitationVecEnv>,
     /// The character.
     pub skeleton: Arc<Skeleton>,

@@ -463,13 +463,6 @@ impl<E: VecEnvironment> Trainer<E> {
         }
     }
 
-    /// Mean actions for `obs_raw` (`[rows, d_obs]`, unnormalised): the deterministic policy.
-    /// Copies the network for every call; [`Trainer::mean_policy`] copies it once.
-    #[must_use]
-    pub fn act_deterministic(&self, obs_raw: &[f32]) -> Vec<f32> {
-        self.mean_policy().act(obs_raw).to_vec()
-    }
-
     /// The deterministic policy as it is now (the normaliser and a copy of the mean network), for
     /// many steps of evaluation.
     #[must_use]
