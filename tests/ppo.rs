@@ -940,6 +940,70 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
     }
 }
 
+/// Invariant: every committed experiment file still gives the runs recorded under it. Each planned
+/// run with a `config.json` in its folder must have no field (budget and threads aside) in which the
+/// saved configuration differs from what the file resolves to today, so changing a default cannot
+/// silently turn `cargo run -p ppo -- experiment <file>` into another experiment (every file pins
+/// the actor learning rate its runs used, the setting `docs/experiments/walk-lr` found to matter
+/// most). Control: walk-avx512's file with that pin set to 1e-4 gives runs that differ from the
+/// recorded ones in `actor_lr`, and only there.
+#[test]
+fn every_committed_experiment_file_still_gives_its_recorded_runs() {
+    use ppo::experiment::{Experiment, differing_fields};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments");
+    let differences = |exp: &Experiment| -> (usize, Vec<String>) {
+        let (mut checked, mut out) = (0, Vec::new());
+        for run in &exp.runs {
+            let Ok(text) = std::fs::read_to_string(run.dir.join("config.json")) else {
+                continue;
+            };
+            let saved = PpoConfig::from_saved_json(&text).unwrap();
+            checked += 1;
+            for d in differing_fields(&saved, &run.config).unwrap() {
+                out.push(format!("{}: {d}", run.dir.display()));
+            }
+        }
+        (checked, out)
+    };
+    let mut files: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().path().join("experiment.toml"))
+        .filter(|p| p.exists())
+        .collect();
+    files.sort();
+    assert!(
+        files.len() >= 10,
+        "expected the committed experiments under {}",
+        root.display()
+    );
+    let mut total = 0;
+    for file in &files {
+        let exp = Experiment::load(file, None).unwrap();
+        let (checked, diffs) = differences(&exp);
+        assert!(checked > 0, "{}: no recorded run found", file.display());
+        assert!(diffs.is_empty(), "{}:\n{}", file.display(), diffs.join("\n"));
+        total += checked;
+    }
+    assert!(total >= 50, "only {total} recorded runs checked");
+
+    let text = std::fs::read_to_string(root.join("walk-avx512/experiment.toml")).unwrap();
+    let pin = text
+        .lines()
+        .find(|l| l.starts_with("actor_lr = 3e-5"))
+        .expect("walk-avx512 pins actor_lr");
+    let changed: ppo::experiment::ExperimentFile = toml::from_str(&text.replace(pin, "actor_lr = 1e-4")).unwrap();
+    let exp = Experiment::resolve(changed, &root.join("walk-avx512")).unwrap();
+    let (checked, diffs) = differences(&exp);
+    assert_eq!(checked, 6);
+    assert_eq!(diffs.len(), 6, "{diffs:?}");
+    assert!(
+        diffs
+            .iter()
+            .all(|d| d.contains("actor_lr: the run has 0.00003, the file gives 0.0001")),
+        "{diffs:?}"
+    );
+}
+
 /// Invariant: rollouts run the actor through `ppo::inference::FrozenMlp`, and its outputs are
 /// Burn's forward to the bit not only at initialisation but after Adam has moved DeepMimic-sized
 /// networks for a few iterations, on the observations a walk rollout sees: at one control step's

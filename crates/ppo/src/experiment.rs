@@ -426,7 +426,7 @@ fn shown(v: &serde_json::Value) -> String {
 /// Top-level fields (and `sim.*`, `motion.*` members) in which two configurations differ, the
 /// sample budget and thread count aside (a run may be extended or given other threads), each as
 /// `name: the run has X, the file gives Y`.
-fn differing_fields(saved: &PpoConfig, planned: &PpoConfig) -> anyhow::Result<Vec<String>> {
+pub fn differing_fields(saved: &PpoConfig, planned: &PpoConfig) -> anyhow::Result<Vec<String>> {
     let (a, b) = (serde_json::to_value(saved)?, serde_json::to_value(planned)?);
     let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
         bail!("configurations serialise as objects");
