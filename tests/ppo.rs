@@ -1331,3 +1331,30 @@ fn ranks_of_a_group_train_one_model_on_different_data() {
     let single = train(Arc::new(ppo::collective::Single));
     assert_eq!(single.0, alone[0].0);
 }
+
+/// Invariant: on a fresh clone a committed run has its `config.json` but no checkpoint, and the
+/// runner checks it against the experiment file before retraining: walk-avx512's file as committed
+/// plans a new run there, and with its actor learning rate changed it is an error naming the field.
+#[test]
+fn a_committed_run_without_a_checkpoint_is_checked_against_its_config_json() {
+    use ppo::experiment::{Experiment, ExperimentFile, RunState};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-avx512");
+    let dir = std::env::temp_dir().join(format!("mimic-fresh-clone-{}", std::process::id()));
+    let run = dir.join("walk/sequential/seed-1");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::copy(root.join("walk/sequential/seed-1/config.json"), run.join("config.json")).unwrap();
+    let text = std::fs::read_to_string(root.join("experiment.toml")).unwrap();
+    let pin = text.lines().find(|l| l.starts_with("actor_lr = 3e-5")).unwrap();
+    let state = |text: &str| {
+        let exp = Experiment::resolve(toml::from_str::<ExperimentFile>(text).unwrap(), &dir).unwrap();
+        let planned = exp.runs.iter().find(|r| r.dir == run).unwrap();
+        Experiment::state(planned)
+    };
+    assert!(matches!(state(&text), Ok(RunState::New)));
+    let err = state(&text.replace(pin, "actor_lr = 1e-4")).unwrap_err().to_string();
+    assert!(
+        err.contains("actor_lr: the run has 0.00003, the file gives 0.0001"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

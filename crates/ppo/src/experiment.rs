@@ -285,13 +285,26 @@ impl Experiment {
     }
 
     /// Where `run` stands on disk, or an error if what is there belongs to another configuration.
+    /// A folder with a saved `config.json` but no checkpoint (a committed run on a fresh clone) is
+    /// checked against that file, so retraining it cannot silently give another run.
     pub fn state(run: &PlannedRun) -> anyhow::Result<RunState> {
         let ckpt = run.dir.join(CHECKPOINT);
-        if !ckpt.exists() {
-            return Ok(RunState::New);
-        }
-        let (header, _) = checkpoint::read(&ckpt)?;
-        let differing = differing_fields(&header.config, &run.config)?;
+        let saved_json = run.dir.join("config.json");
+        let header = if ckpt.exists() {
+            Some(checkpoint::read(&ckpt)?.0)
+        } else {
+            None
+        };
+        let saved = match &header {
+            Some(h) => h.config.clone(),
+            None if saved_json.exists() => {
+                let text = std::fs::read_to_string(&saved_json)
+                    .with_context(|| format!("reading {}", saved_json.display()))?;
+                PpoConfig::from_saved_json(&text).with_context(|| format!("{}", saved_json.display()))?
+            }
+            None => return Ok(RunState::New),
+        };
+        let differing = differing_fields(&saved, &run.config)?;
         if !differing.is_empty() {
             let changed: Vec<&str> = crate::config::CHANGED_DEFAULTS
                 .into_iter()
@@ -314,6 +327,9 @@ impl Experiment {
                 differing.join("; ")
             );
         }
+        let Some(header) = header else {
+            return Ok(RunState::New);
+        };
         let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
         Ok(if header.samples >= run.config.samples && evaluated {
             RunState::Finished
