@@ -1358,3 +1358,45 @@ fn a_committed_run_without_a_checkpoint_is_checked_against_its_config_json() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Invariant: the learner's two schedules ([`ppo::learn::Schedule`]) give the same update to the
+/// bit: the actor's and the critic's steps run at once with one rank (the default) or one after the
+/// other per minibatch, and the networks and the reported losses come out the same. On
+/// walk's 1024-512 networks, two epochs of 64-sample minibatches, in a 2-thread pool (so the
+/// products are split over the threads while both streams run). Control: the interleaved update
+/// with the minibatches shuffled from another seed gives other networks, so the digest compared
+/// here tells updates apart.
+#[test]
+fn the_concurrent_update_is_the_interleaved_update_to_the_bit() {
+    use ppo::learn::Schedule;
+    let config = PpoConfig {
+        clip: "walk".into(),
+        num_envs: 4,
+        num_steps: 64,
+        minibatch_size: 64,
+        update_epochs: 2,
+        test_every: 0,
+        ..PpoConfig::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let after = |schedule: Schedule, reshuffle: Option<u64>| {
+        pool.install(|| {
+            let (mut t, _, _) = ppo::run::build_trainer(&config).unwrap();
+            let rollout = t.collect_rollout().unwrap();
+            if let Some(seed) = reshuffle {
+                t.rng = ChaCha8Rng::seed_from_u64(seed);
+            }
+            let u = t.learn_on_with(&rollout, schedule);
+            let losses = [u.policy_loss, u.value_loss, u.approx_kl, u.clip_fraction].map(f32::to_bits);
+            (ppo::checkpoint::state_digest(&t), losses)
+        })
+    };
+    let concurrent = after(Schedule::Concurrent, None);
+    let interleaved = after(Schedule::Interleaved, None);
+    assert_eq!(concurrent, interleaved, "(state digest, loss bits)");
+    let reshuffled = after(Schedule::Interleaved, Some(77));
+    assert_ne!(
+        reshuffled.0, interleaved.0,
+        "another minibatch order gave the same networks"
+    );
+}

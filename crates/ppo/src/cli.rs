@@ -58,6 +58,8 @@ pub struct Cli {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Learn on the last rollout while the next is collected (`--overlap`, or `--overlap false`).
+    /// Measured with `--actor-lr 3e-5`, which it should be given: with the default 1e-4 it trained
+    /// worse on spinkick.
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     pub overlap: Option<bool>,
     /// Flush subnormal floats to zero while training (default on; `--flush-subnormals false`

@@ -38,7 +38,9 @@ pub struct PpoConfig {
     /// Overlap the phases: learn on the last rollout while the next is collected (on a second
     /// thread), so the policy lags one update behind the data; off, each iteration collects and
     /// then learns, as DeepMimic. Needs `threads` ≥ 2 (or 0 on a machine with 2 or more cores) to
-    /// gain anything; the result does not depend on the thread count.
+    /// gain anything; the result does not depend on the thread count. Its recorded gains were
+    /// measured with `actor_lr` 3e-5; with 1e-4 it lost on spinkick (`docs/experiments/spinkick-lr`),
+    /// so pass `actor_lr = 3e-5` with it.
     pub overlap: bool,
     /// With `overlap`, the decoupled PPO objective (Hilton et al. 2021, "Batch size-invariance for
     /// policy optimization"): the ratio is clipped around the *proximal* policy (the policy as it
@@ -73,7 +75,10 @@ pub struct PpoConfig {
     pub update_epochs: usize,
     /// Samples per minibatch. DeepMimic: 256.
     pub minibatch_size: usize,
-    /// Actor learning rate. DeepMimic (SGD): 2.5e-6 in the code, 5e-5 in the paper.
+    /// Actor learning rate. Default 1e-4 (Adam): walk holds normalised test return 0.8 after 0.69×
+    /// the samples of 3e-5 over 3 seeds, and on spinkick it does not lose over 2 seeds, trained
+    /// sequentially (`docs/training.md`); runs before 2026-12-16 used 3e-5. DeepMimic (SGD): 2.5e-6
+    /// in the code, 5e-5 in the paper.
     pub actor_lr: f64,
     /// Critic learning rate. DeepMimic (SGD): 0.01.
     pub critic_lr: f64,
@@ -140,7 +145,7 @@ impl Default for PpoConfig {
             norm_adv_clip: 4.0,
             update_epochs: 1,
             minibatch_size: 256,
-            actor_lr: 3e-5,
+            actor_lr: 1e-4,
             critic_lr: 3e-4,
             optimizer: OptimizerConfig::Adam,
             max_grad_norm: 1.0,

@@ -1,6 +1,6 @@
 //! The PPO update on one [`Rollout`]: values and bootstrap from the critic, GAE, advantage
 //! normalisation and clipping, then epochs × minibatches of the clipped-surrogate actor step and the
-//! critic step. With `overlap` and `proximal_clip`, the rollout's log-probabilities under the
+//! critic step (the two networks' steps at once, [`Schedule`]). With `overlap` and `proximal_clip`, the rollout's log-probabilities under the
 //! policy as it is before the update (the proximal policy) are computed first, and the actor step
 //! uses the decoupled objective ([`crate::update::decoupled_surrogate`]).
 //!
@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use burn::module::Module;
 use burn::optim::{GradientsParams, ModuleOptimizer};
-use burn::tensor::Device;
+use burn::tensor::{Device, Tensor};
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
@@ -71,13 +71,22 @@ pub struct UpdateStats {
 /// (`cargo bench --bench policy_forward`).
 const VALUE_BATCH: usize = 1024;
 
-/// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are
-/// the normalised action bounds `(low, high)` of the bound loss; `rng` shuffles the minibatches.
-///
-/// Data-parallel over the ranks of `comm` (each with its own rollout of the same size): the
-/// advantages are normalised with the mean and variance over all ranks' samples, and each gradient
-/// step averages both networks' gradients over the ranks before clipping and stepping, so every
-/// rank applies the same update ([`crate::collective`]). With one rank nothing is exchanged.
+/// How an update orders the actor's and the critic's gradient steps. Both give the same networks to
+/// the bit (`the_concurrent_update_is_the_interleaved_update_to_the_bit` in `tests/ppo.rs`): the
+/// two networks share only the minibatches, which are drawn before any step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Schedule {
+    /// The actor's steps and the critic's as two streams at once on the rayon pool, each keeping
+    /// its minibatch order: the learning phase uses both cores of a 2-core machine (Burn's products
+    /// at 256 rows barely gain from a second thread).
+    Concurrent,
+    /// Per minibatch the actor's step, then the critic's; what a data-parallel run does, since it
+    /// averages both networks' gradients over the ranks in one exchange per minibatch.
+    Interleaved,
+}
+
+/// Updates `nets` on `rollout`, the two networks' steps at once with one rank and interleaved with
+/// several ([`update_with`]).
 #[allow(clippy::too_many_arguments)]
 pub fn update(
     nets: Networks<'_>,
@@ -88,6 +97,36 @@ pub fn update(
     device: &Device,
     rng: &mut ChaCha8Rng,
     comm: &dyn Collective,
+) -> UpdateStats {
+    let schedule = if comm.size() == 1 {
+        Schedule::Concurrent
+    } else {
+        Schedule::Interleaved
+    };
+    update_with(nets, rollout, c, value, bounds, device, rng, comm, schedule)
+}
+
+/// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are
+/// the normalised action bounds `(low, high)` of the bound loss; `rng` shuffles the minibatches.
+///
+/// Data-parallel over the ranks of `comm` (each with its own rollout of the same size): the
+/// advantages are normalised with the mean and variance over all ranks' samples, and each gradient
+/// step averages both networks' gradients over the ranks before clipping and stepping, so every
+/// rank applies the same update ([`crate::collective`]). With one rank nothing is exchanged.
+///
+/// `schedule` orders the two networks' steps ([`Schedule`]); with several ranks the steps are
+/// always interleaved.
+#[allow(clippy::too_many_arguments)]
+pub fn update_with(
+    nets: Networks<'_>,
+    rollout: &Rollout,
+    c: &PpoConfig,
+    value: ValueScale,
+    bounds: (&[f32], &[f32]),
+    device: &Device,
+    rng: &mut ChaCha8Rng,
+    comm: &dyn Collective,
+    schedule: Schedule,
 ) -> UpdateStats {
     let started = Instant::now();
     let Networks {
@@ -189,70 +228,65 @@ pub fn update(
         .collect();
 
     // ── Epochs × minibatches ──────────────────────────────────────────────────────────────────
+    // Every minibatch of every epoch is drawn first (one shuffle per epoch, as before), so that the
+    // actor's and the critic's steps, which share nothing but the minibatches, can run at once.
     let low = tensor1(bounds.0, device);
     let high = tensor1(bounds.1, device);
-    let mut order: Vec<usize> = (0..total).collect();
-    let (mut pl_sum, mut vl_sum, mut kl_sum, mut cf_sum, mut batches) = (0.0, 0.0, 0.0, 0.0, 0);
-    let mb = c.minibatch_size;
-    let (mut b_obs, mut b_act, mut b_logp, mut b_adv, mut b_ret, mut b_w) = (
-        Vec::with_capacity(mb * d_obs),
-        Vec::with_capacity(mb * d_act),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-        Vec::new(),
-    );
     // The log-probabilities the ratio is taken against.
     let logp_ref = if decoupled { &logp_prox } else { &rollout.logp };
-    let (mut grad_buffer, mut comm_s, mut allreduce_s) = (Vec::new(), 0.0_f64, 0.0_f64);
+    let columns = Columns {
+        obs,
+        actions,
+        logp_ref,
+        adv_n: &adv_n,
+        ret_n: &ret_n,
+        weight: decoupled.then_some(weight.as_slice()),
+        d_obs,
+        d_act,
+    };
+    let mut order: Vec<usize> = (0..total).collect();
+    let mut minibatches = Vec::new();
+    let mb = c.minibatch_size;
     for _ in 0..c.update_epochs {
         for i in (1..total).rev() {
             let j = rng.random_range(0..=i);
             order.swap(i, j);
         }
-        for chunk in order.chunks(mb) {
-            if chunk.len() < mb / 2 {
-                continue;
-            }
-            let m = chunk.len();
-            b_obs.clear();
-            b_act.clear();
-            b_logp.clear();
-            b_adv.clear();
-            b_ret.clear();
-            b_w.clear();
-            for &k in chunk {
-                b_obs.extend_from_slice(&obs[k * d_obs..(k + 1) * d_obs]);
-                b_act.extend_from_slice(&actions[k * d_act..(k + 1) * d_act]);
-                b_logp.push(logp_ref[k]);
-                b_adv.push(adv_n[k]);
-                b_ret.push(ret_n[k]);
-                if decoupled {
-                    b_w.push(weight[k]);
-                }
-            }
-            let x = tensor2(&b_obs, m, d_obs, device);
-            // Actor.
-            let mu = actor.mean.forward(x.clone());
-            let lp = log_prob(mu.clone(), actor.log_std.val(), tensor2(&b_act, m, d_act, device));
-            let (surrogate, ratio) = if decoupled {
-                decoupled_surrogate(
-                    lp,
-                    tensor1(&b_logp, device),
-                    tensor1(&b_w, device),
-                    tensor1(&b_adv, device),
-                    c.clip_coef,
-                )
-            } else {
-                clipped_surrogate(lp, tensor1(&b_logp, device), tensor1(&b_adv, device), c.clip_coef)
-            };
-            let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
-            let mut actor_grads = GradientsParams::from_grads(loss.backward(), &*actor);
-            // Critic.
-            let v = critic.forward(x);
-            let vl = value_loss(v, tensor1(&b_ret, device));
-            let mut critic_grads = GradientsParams::from_grads(vl.backward(), &*critic);
-            // Both networks' gradients averaged over the ranks (nothing with one), then each step.
+        minibatches.extend(
+            order
+                .chunks(mb)
+                .filter(|k| k.len() >= mb / 2)
+                .map(|k| columns.gather(k)),
+        );
+    }
+    let actor_step = |actor: &mut Actor, actor_opt: &mut ModuleOptimizer, b: &Minibatch| {
+        let (mut grads, figures) = actor_gradients(actor, b, (&low, &high), c, decoupled, device);
+        clip_global_norm(&*actor, &mut grads, c.max_grad_norm);
+        *actor = actor_opt.step(c.actor_lr, actor.clone(), grads);
+        figures
+    };
+    let critic_step = |critic: &mut Critic, critic_opt: &mut ModuleOptimizer, b: &Minibatch| {
+        let (mut grads, vl) = critic_gradients(critic, b, device);
+        clip_global_norm(&*critic, &mut grads, c.max_grad_norm);
+        *critic = critic_opt.step(c.critic_lr, critic.clone(), grads);
+        vl
+    };
+    let (mut actor_figures, mut value_losses) = (Vec::new(), Vec::new());
+    let (mut comm_s, mut allreduce_s) = (0.0_f64, 0.0_f64);
+    if comm.size() == 1 && schedule == Schedule::Concurrent {
+        // One rank: the actor's steps and the critic's run at once (two streams on the rayon pool,
+        // each step the same arithmetic as one after the other, so the same bits).
+        (actor_figures, value_losses) = rayon::join(
+            || minibatches.iter().map(|b| actor_step(actor, actor_opt, b)).collect(),
+            || minibatches.iter().map(|b| critic_step(critic, critic_opt, b)).collect(),
+        );
+    } else {
+        // Per minibatch the actor's step, then the critic's; with several ranks both networks'
+        // gradients are first averaged in one exchange.
+        let mut grad_buffer = Vec::new();
+        for b in &minibatches {
+            let (mut actor_grads, figures) = actor_gradients(actor, b, (&low, &high), c, decoupled, device);
+            let (mut critic_grads, vl) = critic_gradients(critic, b, device);
             let (exchange_s, reduce_s) = mean_gradients(
                 comm,
                 (&*actor, &mut actor_grads),
@@ -265,15 +299,18 @@ pub fn update(
             *actor = actor_opt.step(c.actor_lr, actor.clone(), actor_grads);
             clip_global_norm(&*critic, &mut critic_grads, c.max_grad_norm);
             *critic = critic_opt.step(c.critic_lr, critic.clone(), critic_grads);
-            // Diagnostics.
-            let r = to_vec(ratio.inner());
-            kl_sum += r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32;
-            cf_sum += r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32;
-            pl_sum += to_vec(surrogate.inner())[0];
-            vl_sum += to_vec(vl.inner())[0];
-            batches += 1;
+            actor_figures.push(figures);
+            value_losses.push(vl);
         }
     }
+    let batches = minibatches.len();
+    let (mut pl_sum, mut kl_sum, mut cf_sum) = (0.0, 0.0, 0.0);
+    for f in &actor_figures {
+        pl_sum += f.policy_loss;
+        kl_sum += f.approx_kl;
+        cf_sum += f.clip_fraction;
+    }
+    let vl_sum = value_losses.iter().fold(0.0_f32, |s, v| s + v);
     let b = batches.max(1) as f32;
     UpdateStats {
         policy_loss: pl_sum / b,
@@ -299,4 +336,112 @@ pub fn update(
         gradient_exchange_s: comm_s,
         gradient_allreduce_s: allreduce_s,
     }
+}
+
+/// The per-sample columns an update draws its minibatches from (row-major, one row per sample).
+struct Columns<'a> {
+    obs: &'a [f32],
+    actions: &'a [f32],
+    logp_ref: &'a [f32],
+    adv_n: &'a [f32],
+    ret_n: &'a [f32],
+    /// The decoupled objective's behaviour weights, if it is on.
+    weight: Option<&'a [f32]>,
+    d_obs: usize,
+    d_act: usize,
+}
+
+/// One minibatch's rows, gathered.
+struct Minibatch {
+    rows: usize,
+    /// `[rows, d_obs]`.
+    obs: Vec<f32>,
+    /// `[rows, d_act]`.
+    actions: Vec<f32>,
+    logp_ref: Vec<f32>,
+    adv_n: Vec<f32>,
+    ret_n: Vec<f32>,
+    /// Empty without the decoupled objective.
+    weight: Vec<f32>,
+    d_obs: usize,
+    d_act: usize,
+}
+
+impl Columns<'_> {
+    fn gather(&self, rows: &[usize]) -> Minibatch {
+        let (d_obs, d_act) = (self.d_obs, self.d_act);
+        let mut b = Minibatch {
+            rows: rows.len(),
+            obs: Vec::with_capacity(rows.len() * d_obs),
+            actions: Vec::with_capacity(rows.len() * d_act),
+            logp_ref: Vec::with_capacity(rows.len()),
+            adv_n: Vec::with_capacity(rows.len()),
+            ret_n: Vec::with_capacity(rows.len()),
+            weight: Vec::new(),
+            d_obs,
+            d_act,
+        };
+        for &k in rows {
+            b.obs.extend_from_slice(&self.obs[k * d_obs..(k + 1) * d_obs]);
+            b.actions.extend_from_slice(&self.actions[k * d_act..(k + 1) * d_act]);
+            b.logp_ref.push(self.logp_ref[k]);
+            b.adv_n.push(self.adv_n[k]);
+            b.ret_n.push(self.ret_n[k]);
+            if let Some(w) = self.weight {
+                b.weight.push(w[k]);
+            }
+        }
+        b
+    }
+}
+
+/// An actor step's diagnostics.
+#[derive(Clone, Copy)]
+struct ActorFigures {
+    policy_loss: f32,
+    approx_kl: f32,
+    clip_fraction: f32,
+}
+
+/// The actor's gradients on `b` (clipped surrogate, or the decoupled one, plus the bound loss) and
+/// the step's diagnostics.
+fn actor_gradients(
+    actor: &Actor,
+    b: &Minibatch,
+    (low, high): (&Tensor<1>, &Tensor<1>),
+    c: &PpoConfig,
+    decoupled: bool,
+    device: &Device,
+) -> (GradientsParams, ActorFigures) {
+    let m = b.rows;
+    let mu = actor.mean.forward(tensor2(&b.obs, m, b.d_obs, device));
+    let lp = log_prob(mu.clone(), actor.log_std.val(), tensor2(&b.actions, m, b.d_act, device));
+    let (surrogate, ratio) = if decoupled {
+        decoupled_surrogate(
+            lp,
+            tensor1(&b.logp_ref, device),
+            tensor1(&b.weight, device),
+            tensor1(&b.adv_n, device),
+            c.clip_coef,
+        )
+    } else {
+        clipped_surrogate(lp, tensor1(&b.logp_ref, device), tensor1(&b.adv_n, device), c.clip_coef)
+    };
+    let loss = surrogate.clone() + bound_loss(mu, low.clone(), high.clone()) * c.bound_loss_coef;
+    let grads = GradientsParams::from_grads(loss.backward(), actor);
+    let r = to_vec(ratio.inner());
+    let figures = ActorFigures {
+        policy_loss: to_vec(surrogate.inner())[0],
+        approx_kl: r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32,
+        clip_fraction: r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32,
+    };
+    (grads, figures)
+}
+
+/// The critic's gradients on `b` (value loss in normalised units) and the loss.
+fn critic_gradients(critic: &Critic, b: &Minibatch, device: &Device) -> (GradientsParams, f32) {
+    let v = critic.forward(tensor2(&b.obs, b.rows, b.d_obs, device));
+    let vl = value_loss(v, tensor1(&b.ret_n, device));
+    let grads = GradientsParams::from_grads(vl.backward(), critic);
+    (grads, to_vec(vl.inner())[0])
 }
