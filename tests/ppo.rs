@@ -859,7 +859,7 @@ fn out_of_range_settings_are_errors_that_name_the_field_and_its_range_never_pani
 /// Sequential walk runs recorded on the machines this project trains on, and where each was made.
 /// Burn's products come from gemm, which picks its kernels by the CPU's vector width (AVX-512 since
 /// `ppo` enables gemm's `x86-v4` feature, else AVX2 with FMA) and sizes its blocks from the CPU's
-/// caches, so machines can round differently: this session's AMD EPYC VM (AVX2) collects the same
+/// caches, so machines can round differently: the AMD EPYC VM (AVX2) of 2026-12-16 collects the same
 /// first rollout as the Intel recording but learns on it with other bits (policy loss
 /// 0.25507495 against 0.25507489). `walk-motion`'s baseline seed 1 (AMD EPYC VM, 2026-12-15
 /// morning) is left out: its first rollout recorded a train return of 6.6449; from its config this
@@ -880,11 +880,11 @@ const RECORDED_SEQUENTIAL_WALK_RUNS: [(&str, &str); 2] = [
 /// Invariant: sequential training is what it was when the recorded walk runs were trained: the
 /// recording made with this machine's arithmetic, rebuilt from its `config.json`, gives the first
 /// two rows of its committed `metrics.csv` to the last bit (so the rollout/update split, the
-/// concurrent learner and any later refactor change no sequential run). Each recording's first
-/// iteration is rebuilt; exactly one must match, and that one is checked over two rows. The
-/// others, made with other arithmetic, are the control: this machine does not reproduce them. A
-/// machine whose arithmetic matches no recording fails, naming the CPU: record a run on it (the
-/// first run of an experiment, e.g. `docs/experiments/walk-default`) and add it to the list.
+/// concurrent learner and any later refactor change no sequential run). Every recording's first
+/// two iterations are rebuilt; at least one recording must match in every compared figure, and at
+/// least one must not: those made with other arithmetic are the control. A machine whose
+/// arithmetic matches no recording fails, naming the CPU: record a run on it (the first run of an
+/// experiment, e.g. `docs/experiments/walk-default`) and add it to the list.
 #[test]
 #[cfg_attr(not(target_arch = "x86_64"), ignore = "recorded with x86 kernels only")]
 fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
@@ -1173,6 +1173,7 @@ fn with_proximal_clip_the_overlapped_update_starts_at_the_policy_before_it_not_t
             &t.device,
             &mut shuffle,
             &ppo::collective::Single,
+            ppo::learn::Schedule::Concurrent,
         );
         let moved = values(&t.actor)
             .iter()

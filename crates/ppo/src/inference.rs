@@ -7,14 +7,14 @@
 //! 1024 product over the rayon pool that the learner is using at the same time (`overlap`). This
 //! forward calls the same kernel Burn's flex backend calls, `gemm::gemm` with the same strides and
 //! scaling (`dst = 1·(x·W)`, `dst` not read), then adds the bias and applies Burn's ReLU (`x` where
-//! `x > 0` or NaN, else 0) in place. A large layer's product is computed as two halves of its
-//! columns on two threads of the rayon pool, each output summed as in one call
-//! (`the_split_product_is_the_whole_product_to_the_bit`): on 2 cores a rollout's inference took
-//! 0.09–0.11 s per 4096 samples against 0.13–0.14 s on one thread (`cargo bench --bench
-//! train_throughput`). The outputs are therefore Burn's to the bit
+//! `x > 0` or NaN, else 0) in place. The outputs are therefore Burn's to the bit
 //! (`frozen_forward_is_burns_forward_to_the_bit` here, and `tests/ppo.rs`'s
 //! `the_rollout_forward_is_burns_forward_to_the_bit_after_training` on trained weights), so
-//! switching rollouts to it changed no run. After the first call at a batch size it allocates
+//! switching rollouts to it changed no run. A large layer's product is computed as two halves of
+//! its columns on two threads of the rayon pool, each output summed as in one call
+//! (`the_split_product_is_the_whole_product_to_the_bit`): on the 2-core AMD EPYC VM a rollout's
+//! inference took 0.08–0.09 s per 4096 samples against 0.13–0.14 s on one thread (`cargo bench
+//! --bench train_throughput`, the builds alternated). After the first call at a batch size it allocates
 //! nothing (`the_forward_allocates_nothing_after_its_first_call`).
 //!
 //! # Shapes

@@ -1,8 +1,9 @@
 //! The PPO update on one [`Rollout`]: values and bootstrap from the critic, GAE, advantage
 //! normalisation and clipping, then epochs × minibatches of the clipped-surrogate actor step and the
-//! critic step (the two networks' steps at once, [`Schedule`]). With `overlap` and `proximal_clip`, the rollout's log-probabilities under the
-//! policy as it is before the update (the proximal policy) are computed first, and the actor step
-//! uses the decoupled objective ([`crate::update::decoupled_surrogate`]).
+//! critic step (the two networks' steps at once, [`Schedule`]). With `overlap` and `proximal_clip`,
+//! the rollout's log-probabilities under the policy as it is before the update (the proximal policy)
+//! are computed first, and the actor step uses the decoupled objective
+//! ([`crate::update::decoupled_surrogate`]).
 //!
 //! It reads only the rollout, the networks, their optimisers and the shuffling RNG, so it can run on
 //! one core while the next rollout is collected on the other ([`crate::train`]'s overlap).
@@ -85,27 +86,6 @@ pub enum Schedule {
     Interleaved,
 }
 
-/// Updates `nets` on `rollout`, the two networks' steps at once with one rank and interleaved with
-/// several ([`update_with`]).
-#[allow(clippy::too_many_arguments)]
-pub fn update(
-    nets: Networks<'_>,
-    rollout: &Rollout,
-    c: &PpoConfig,
-    value: ValueScale,
-    bounds: (&[f32], &[f32]),
-    device: &Device,
-    rng: &mut ChaCha8Rng,
-    comm: &dyn Collective,
-) -> UpdateStats {
-    let schedule = if comm.size() == 1 {
-        Schedule::Concurrent
-    } else {
-        Schedule::Interleaved
-    };
-    update_with(nets, rollout, c, value, bounds, device, rng, comm, schedule)
-}
-
 /// Updates `nets` on `rollout`. `device` is the autodiff device the networks live on; `bounds` are
 /// the normalised action bounds `(low, high)` of the bound loss; `rng` shuffles the minibatches.
 ///
@@ -115,9 +95,9 @@ pub fn update(
 /// rank applies the same update ([`crate::collective`]). With one rank nothing is exchanged.
 ///
 /// `schedule` orders the two networks' steps ([`Schedule`]); with several ranks the steps are
-/// always interleaved.
+/// always interleaved, so [`Schedule::Concurrent`] is the right choice for every trainer.
 #[allow(clippy::too_many_arguments)]
-pub fn update_with(
+pub fn update(
     nets: Networks<'_>,
     rollout: &Rollout,
     c: &PpoConfig,

@@ -17,7 +17,7 @@ use crate::collective::{Collective, Single, Traffic, rank_seed};
 use crate::config::{OptimizerConfig, PpoConfig};
 use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
 use crate::inference::{FrozenMlp, Scratch};
-use crate::learn::{Networks, Schedule, UpdateStats, update, update_with};
+use crate::learn::{Networks, Schedule, UpdateStats, update};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic};
 use crate::rollout::{Behaviour, Rollout, collect};
@@ -287,6 +287,7 @@ impl<E: VecEnvironment> Trainer<E> {
                         &self.device,
                         &mut self.shuffle_rng,
                         &Single,
+                        Schedule::Concurrent,
                     )
                 },
             );
@@ -398,18 +399,13 @@ impl<E: VecEnvironment> Trainer<E> {
     /// rollout), for benchmarks that time the learner alone on fixed data. Unlike
     /// [`Trainer::iteration`] it leaves the threads' flush-to-zero mode as it finds it.
     pub fn learn_on(&mut self, rollout: &Rollout) -> UpdateStats {
-        let schedule = if self.comm.size() == 1 {
-            Schedule::Concurrent
-        } else {
-            Schedule::Interleaved
-        };
-        self.learn_on_with(rollout, schedule)
+        self.learn_on_with(rollout, Schedule::Concurrent)
     }
 
     /// [`Trainer::learn_on`] with the two networks' steps ordered by `schedule` (with one rank
     /// both give the same update to the bit; with several the steps are interleaved either way).
     pub fn learn_on_with(&mut self, rollout: &Rollout, schedule: Schedule) -> UpdateStats {
-        update_with(
+        update(
             Networks {
                 actor: &mut self.actor,
                 critic: &mut self.critic,
