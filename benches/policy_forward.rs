@@ -1,7 +1,8 @@
 //! Policy inference at rollout batch sizes: Burn (flex backend) against [`FrozenMlp`], the copy of
 //! the same weights that rollouts and evaluations run (`ppo::inference`: the same gemm kernel Burn
 //! calls, without tensors, on one thread). The actor is DeepMimic's size, 197 → 1024 → 512 → 36;
-//! batch 16 is one control step of the default 16 environments, 8 one of an 8-episode test.
+//! batch 16 is one control step of the default 16 environments, 8 one of an 8-episode test, 1024 one
+//! of the learner's batches when it values a rollout (`ppo::learn`).
 //!
 //! `cargo bench --bench policy_forward`
 use std::hint::black_box;
@@ -18,7 +19,7 @@ fn bench(c: &mut Criterion) {
     let actor = mimic::ppo::policy::actor(197, 36, &[1024, 512], 0.05, false, &device, &mut rng);
     let frozen = FrozenMlp::of(&actor.mean);
     let mut g = c.benchmark_group("policy_forward");
-    for batch in [1_usize, 8, 16, 64] {
+    for batch in [1_usize, 8, 16, 64, 1024] {
         let x: Vec<f32> = (0..batch * 197).map(|i| ((i % 13) as f32 - 6.0) * 0.1).collect();
         g.throughput(Throughput::Elements(batch as u64));
         g.bench_function(format!("burn_batch_{batch}"), |b| {

@@ -5,30 +5,53 @@
 //! so the split's sum exceeds the wall time).
 //!
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
-//! default 6, the first is a warm-up).
+//! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x128` collects each rollout as 16
+//! environments × 128 steps instead of the default 16 × 256; a filter argument runs only the case
+//! with that label, such as `walk`, or else the cases whose label holds it, such as `overlap`).
 use std::time::Instant;
 
 use mimic::ppo::PpoConfig;
 use mimic::ppo::run::build_trainer;
 
 fn main() -> anyhow::Result<()> {
-    // Criterion-style flags (`--bench`, filters) are accepted and ignored.
     let iters: usize = std::env::var("MIMIC_BENCH_ITERS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(6);
-    for (label, motion, overlap) in [
+    let defaults = PpoConfig::default();
+    let (num_envs, num_steps) = match std::env::var("MIMIC_BENCH_ENVS") {
+        Ok(v) => v
+            .split_once('x')
+            .and_then(|(e, s)| Some((e.parse().ok()?, s.parse().ok()?)))
+            .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_ENVS={v}: expected ENVSxSTEPS, such as 16x128"))?,
+        Err(_) => (defaults.num_envs, defaults.num_steps),
+    };
+    // `cargo bench` passes `--bench`; any other argument filters the cases by label.
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
+    let cases = [
         ("walk", false, false),
         ("walk, overlap", false, true),
         ("walk + motion term", true, false),
         ("walk + motion term, overlap", true, true),
-    ] {
+    ];
+    let exact = cases.iter().any(|c| Some(c.0) == filter.as_deref());
+    for (label, motion, overlap) in cases {
+        let wanted = match filter.as_deref() {
+            None => true,
+            Some(f) if exact => label == f,
+            Some(f) => label.contains(f),
+        };
+        if !wanted {
+            continue;
+        }
         let config = PpoConfig {
             clip: "walk".into(),
+            num_envs,
+            num_steps,
             overlap,
             motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
-            ..PpoConfig::default()
+            ..defaults.clone()
         };
         let (mut trainer, _, _) = build_trainer(&config)?;
         trainer.iteration()?; // warm-up
@@ -43,7 +66,7 @@ fn main() -> anyhow::Result<()> {
         let wall = start.elapsed().as_secs_f64();
         let samples = ((iters - 1) * config.batch_size()) as f64;
         println!(
-            "train_throughput/{label}: {:.0} samples/s end to end ({} threads); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
+            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
             samples / wall,
             rayon::current_num_threads(),
             sim / samples * 4096.0,
