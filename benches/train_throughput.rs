@@ -1,13 +1,14 @@
 //! End-to-end training throughput on the imitation task: samples/s and the split between
-//! simulation, policy inference and learning, at the default settings (16 environments, 256 steps,
+//! simulation, policy inference and learning, at the default settings (16 environments, 128 steps,
 //! 1024-512 networks, one epoch of 256-sample minibatches), with the phases one after the other and
 //! overlapped (`overlap = true`: the learner works on the last rollout while the next is collected,
 //! so the split's sum exceeds the wall time).
 //!
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
-//! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x128` collects each rollout as 16
-//! environments × 128 steps instead of the default 16 × 256; a filter argument runs only the case
-//! with that label, such as `walk`, or else the cases whose label holds it, such as `overlap`).
+//! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
+//! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128; a filter argument
+//! runs only the case with that label, such as `walk`, or else the cases whose label holds it, such
+//! as `overlap`).
 use std::time::Instant;
 
 use mimic::ppo::PpoConfig;
@@ -23,7 +24,7 @@ fn main() -> anyhow::Result<()> {
         Ok(v) => v
             .split_once('x')
             .and_then(|(e, s)| Some((e.parse().ok()?, s.parse().ok()?)))
-            .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_ENVS={v}: expected ENVSxSTEPS, such as 16x128"))?,
+            .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_ENVS={v}: expected ENVSxSTEPS, such as 16x256"))?,
         Err(_) => (defaults.num_envs, defaults.num_steps),
     };
     // `cargo bench` passes `--bench`; any other argument filters the cases by label.

@@ -36,10 +36,12 @@ const WARMUP: usize = 3;
 
 fn config(dir: &Path) -> PathBuf {
     let path = dir.join("bench.toml");
-    // The default walk run, without the periodic test episodes (rank 0 would run them alone).
+    // The default walk run, without the periodic test episodes (rank 0 would run them alone), at the
+    // 256 steps per environment that `docs/scale-out.md`'s figures were measured with (the default
+    // until 2026-12-16; `train` counts samples in them).
     std::fs::write(
         &path,
-        "clip = \"walk\"\ntest_every = 0\nfinal_episodes = 0\ncheckpoint_every = 1000\n",
+        "clip = \"walk\"\nnum_steps = 256\ntest_every = 0\nfinal_episodes = 0\ncheckpoint_every = 1000\n",
     )
     .unwrap();
     path

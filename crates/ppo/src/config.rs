@@ -31,7 +31,11 @@ pub struct PpoConfig {
     /// Parallel environments. Rollouts are `[num_steps, num_envs]`.
     pub num_envs: usize,
     /// Control steps per environment per iteration; every iteration starts from fresh resets, so this
-    /// is also the longest training episode (256 steps = 8.5 s at 30 Hz).
+    /// is also the longest training episode (128 steps = 4.3 s at 30 Hz). Default 128 since
+    /// 2026-12-16 (256, DeepMimic's 4096 samples per update, before): with one epoch, the policy
+    /// moves half as far from the one that collected a rollout by its last minibatch, and spinkick
+    /// reached 0.7 after 0.67× the samples and walk held 0.8 after 0.80× (2 and 3 seeds,
+    /// `docs/experiments/spinkick-steps-128`, `walk-steps-128`).
     pub num_steps: usize,
     /// Worker threads for the environments (0 = all cores).
     pub threads: usize,
@@ -107,9 +111,10 @@ pub struct PpoConfig {
     pub motion: reward::MotionEncodingConfig,
     /// Reward preset: `code` (DeepMimic 2018 code) or `paper`.
     pub reward_preset: String,
-    /// Write a checkpoint every this many iterations (and at the end).
+    /// Write a checkpoint every this many iterations (and at the end). Default 20: every 41k samples.
     pub checkpoint_every: usize,
     /// Run deterministic test episodes every this many iterations (0 = never during training).
+    /// Default 40: every 82k samples.
     pub test_every: usize,
     /// Test episodes per periodic test (each up to `test_episode_s`), from start phases spread
     /// evenly over the clip (`i / N`), the same for every run.
@@ -132,7 +137,7 @@ impl Default for PpoConfig {
             samples: 20_000_000,
             seed: 1,
             num_envs: 16,
-            num_steps: 256,
+            num_steps: 128,
             threads: 0,
             overlap: false,
             proximal_clip: true,
@@ -157,8 +162,8 @@ impl Default for PpoConfig {
             curriculum_samples: 32_000_000,
             motion: reward::MotionEncodingConfig::default(),
             reward_preset: "code".into(),
-            checkpoint_every: 10,
-            test_every: 20,
+            checkpoint_every: 20,
+            test_every: 40,
             test_episodes: 8,
             final_episodes: 32,
             test_episode_s: 20.0,
