@@ -374,6 +374,7 @@ fn fuzz_experiment_files() {
     let corpus = vec![
         read(&root.join("docs/experiments/walk-motion/experiment.toml")),
         read(&root.join("docs/experiments/walk-overlap/experiment.toml")),
+        read(&root.join("docs/experiments/walk-steps-128/experiment.toml")), // a recorded arm
         b"name = \"x\"\nclips = [\"walk\", \"run\"]\nseeds = [1, 2]\nsamples = 1000\n[base]\nnum_envs = 2\n[arms.a]\n[arms.b.motion]\nenabled = true\nweight = 0.5\n".to_vec(),
     ];
     let dir = scratch("experiment");

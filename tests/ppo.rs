@@ -906,8 +906,9 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
         (header, recorded_rows, stats)
     };
     // A figure of a recorded row; an empty cell is NaN. metrics.csv writes any non-finite figure
-    // empty: with the actor at 1e-4 a few updates' approx_kl is infinite, a probability ratio
-    // overflowing f32.
+    // empty: the recordings' approx_kl was formed from f32 probability ratios, which underflowed to
+    // 0 in some updates (walk-default seed 1's first row is empty). approx_kl has been computed from
+    // log-ratios in f64 since 2026-12-21, so it is not compared to the bit; it must be finite.
     let column = |header: &[String], row: &str, name: &str| -> f64 {
         let i = header.iter().position(|h| h == name).unwrap();
         let cell = row.split(',').nth(i).unwrap();
@@ -921,12 +922,18 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
     let first_difference = |recorded: &str| -> Option<String> {
         let (header, rows, stats) = first_rows(recorded, 2);
         for (row, s) in rows.iter().zip(&stats) {
+            assert!(
+                s.approx_kl.is_finite() && s.approx_kl >= 0.0,
+                "{recorded} iteration {}: approx_kl {} (recorded {})",
+                s.iteration,
+                s.approx_kl,
+                column(&header, row, "approx_kl")
+            );
             for (name, got) in [
                 ("train_return", s.train_return),
                 ("mean_reward", s.mean_reward),
                 ("policy_loss", s.policy_loss),
                 ("value_loss", s.value_loss),
-                ("approx_kl", s.approx_kl),
                 ("pose", s.reward_terms[0]),
                 ("segments", s.segments as f32),
             ] {
@@ -959,13 +966,46 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
     );
 }
 
+/// Invariant: the approximate KL is finite and right where the probability ratio leaves f32's
+/// range. It is `mean(e^d − 1 − d)` over the log-ratios `d`: 0 for an unchanged policy, `d²/2` for
+/// small ones, and for `d = −120` (the new policy finds a taken action e^−120 times less likely)
+/// 119 nats. Control: the former formula, `(ρ − 1) − ln ρ` with `ρ = e^d` in f32, is infinite on
+/// the same samples (ρ underflows to 0).
+#[test]
+fn approx_kl_is_finite_where_the_probability_ratio_underflows_f32() {
+    use ppo::update::approx_kl;
+    let logp_ref = [-30.0_f32, -30.0, -30.0, -30.0];
+    assert_eq!(approx_kl(&logp_ref, &logp_ref), 0.0);
+    let small = [-29.99_f32, -30.01, -30.0, -30.0];
+    let want = (0.01_f64.powi(2) / 2.0) * 2.0 / 4.0;
+    assert!(
+        (f64::from(approx_kl(&small, &logp_ref)) - want).abs() < 1e-7,
+        "{}",
+        approx_kl(&small, &logp_ref)
+    );
+    let far = [-150.0_f32, -30.0, -30.0, -30.0];
+    let kl = approx_kl(&far, &logp_ref);
+    assert!((kl - 119.0 / 4.0).abs() < 1e-4, "{kl}");
+    let former: f32 = far
+        .iter()
+        .zip(&logp_ref)
+        .map(|(lp, lr)| {
+            let r = (lp - lr).exp();
+            (r - 1.0) - r.ln()
+        })
+        .sum::<f32>()
+        / 4.0;
+    assert!(former.is_infinite(), "control: the f32-ratio formula gives {former}");
+}
+
 /// Invariant: every committed experiment file still gives the runs recorded under it. Each planned
 /// run with a `config.json` in its folder must have no field (budget and threads aside) in which the
 /// saved configuration differs from what the file resolves to today, so changing a default cannot
 /// silently turn `cargo run -p ppo -- experiment <file>` into another experiment (every file pins
 /// the actor learning rate its runs used, the setting `docs/experiments/walk-lr` found to matter
-/// most). Control: walk-avx512's file with that pin set to 1e-4 gives runs that differ from the
-/// recorded ones in `actor_lr`, and only there.
+/// most), and its `experiment.json` is the plan the file gives (recorded arms included: the report
+/// reads them from there). Control: walk-avx512's file with that pin set to 1e-4 gives runs that
+/// differ from the recorded ones in `actor_lr`, and only there.
 #[test]
 fn every_committed_experiment_file_still_gives_its_recorded_runs() {
     use ppo::experiment::{Experiment, differing_fields};
@@ -998,6 +1038,12 @@ fn every_committed_experiment_file_still_gives_its_recorded_runs() {
     let mut total = 0;
     for file in &files {
         let exp = Experiment::load(file, None).unwrap();
+        assert_eq!(
+            ppo::report::ExperimentSpec::read(file.parent().unwrap()).unwrap(),
+            exp.spec,
+            "{}: experiment.json is not the plan the file gives (the report reads it)",
+            file.display()
+        );
         let (checked, diffs) = differences(&exp);
         assert!(checked > 0, "{}: no recorded run found", file.display());
         assert!(diffs.is_empty(), "{}:\n{}", file.display(), diffs.join("\n"));
@@ -1377,6 +1423,132 @@ fn a_committed_run_without_a_checkpoint_is_checked_against_its_config_json() {
         "{err}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Invariant: an arm recorded in another experiment (`recorded_in`) is planned in that
+/// experiment's folders, checked against this file and never trained: walk-steps-128's `default`
+/// arm is walk-default's three runs, each [`RunState::Recorded`]. A changed setting is an error
+/// naming the field; a seed walk-default never trained, another budget than the recording's, and a
+/// recording cut short are errors naming the run. Control: without `recorded_in` the arm's runs would be this
+/// experiment's own, and its folder holds none of them, so the runner would train them anew.
+#[test]
+fn a_recorded_arm_is_checked_against_the_experiment_that_trained_it_and_never_trained() {
+    use ppo::experiment::{Experiment, ExperimentFile, RunState};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments");
+    let (dir, other) = (root.join("walk-steps-128"), root.join("walk-default"));
+    let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
+    let recorded = "recorded_in = \"../walk-default\"";
+    assert!(
+        text.contains(recorded),
+        "walk-steps-128 reads its baseline from walk-default"
+    );
+    let plan = |text: &str| Experiment::resolve(toml::from_str::<ExperimentFile>(text).unwrap(), &dir);
+    let states = |text: &str| -> Vec<(std::path::PathBuf, anyhow::Result<RunState>)> {
+        let exp = plan(text).unwrap();
+        exp.runs
+            .iter()
+            .filter(|r| r.arm == "default")
+            .map(|r| (r.dir.clone(), Experiment::state(r)))
+            .collect()
+    };
+    let exp = plan(&text).unwrap();
+    assert_eq!(
+        exp.spec.recorded_in.get("default").unwrap(),
+        std::path::Path::new("../walk-default")
+    );
+    let got = states(&text);
+    assert_eq!(got.len(), 3);
+    for (seed, (run, state)) in (1..=3).zip(&got) {
+        assert_eq!(
+            run.canonicalize().unwrap(),
+            other.join(format!("walk/default/seed-{seed}")).canonicalize().unwrap()
+        );
+        assert!(matches!(state, Ok(RunState::Recorded)), "{}: {state:?}", run.display());
+    }
+
+    let pin = text.lines().find(|l| l.starts_with("num_steps = 256")).unwrap();
+    for (changed, expect) in [
+        (
+            text.replace(pin, "num_steps = 512"),
+            "num_steps: the run has 256, the file gives 512",
+        ),
+        (
+            text.replace("seeds = [1, 2, 3]", "seeds = [1, 2, 3, 9]"),
+            "which has no run of seed 9",
+        ),
+        (
+            text.replace("samples = 3_300_000", "samples = 4_000_000"),
+            "this file's is 4000000",
+        ),
+    ] {
+        let errors: Vec<String> = states(&changed)
+            .into_iter()
+            .filter_map(|(_, s)| s.err().map(|e| e.to_string()))
+            .collect();
+        assert!(errors.iter().any(|e| e.contains(expect)), "{expect}: {errors:?}");
+    }
+    let bad = text.replace(recorded, "recorded_in = \"walk-default\"");
+    let err = plan(&bad).unwrap_err().to_string();
+    assert!(
+        err.contains("arms.default.recorded_in") && err.contains("start with .."),
+        "{err}"
+    );
+    let own_folder = text.replace(recorded, "recorded_in = \"../walk-steps-128\"");
+    let err = plan(&own_folder).unwrap_err().to_string();
+    assert!(err.contains("this experiment's own folder"), "{err}");
+
+    let own = states(&text.replace(recorded, ""));
+    assert!(
+        own.iter()
+            .all(|(run, s)| run.starts_with(&dir) && matches!(s, Ok(RunState::New))),
+        "control: {own:?}"
+    );
+
+    // A recording cut short (walk-default's seed 2 with the last half of its rows gone, or without
+    // its final evaluation) is not a finished run: an error, never silently compared.
+    let scratch = std::env::temp_dir().join(format!("mimic-recorded-{}", std::process::id()));
+    let (copy, here) = (scratch.join("walk-default"), scratch.join("walk-steps-128"));
+    std::fs::create_dir_all(&here).unwrap();
+    for seed in 1..=3 {
+        let (from, to) = (
+            other.join(format!("walk/default/seed-{seed}")),
+            copy.join(format!("walk/default/seed-{seed}")),
+        );
+        std::fs::create_dir_all(&to).unwrap();
+        for f in ["config.json", "metrics.csv", "evaluation.json"] {
+            std::fs::copy(from.join(f), to.join(f)).unwrap();
+        }
+    }
+    let seed2 = copy.join("walk/default/seed-2");
+    let cut = |what: &str| -> Vec<String> {
+        let exp = Experiment::resolve(toml::from_str::<ExperimentFile>(&text).unwrap(), &here).unwrap();
+        exp.runs
+            .iter()
+            .filter(|r| r.arm == "default")
+            .filter_map(|r| Experiment::state(r).err().map(|e| format!("{what}: {e}")))
+            .collect()
+    };
+    assert!(cut("whole").is_empty(), "{:?}", cut("whole"));
+    std::fs::remove_file(seed2.join("evaluation.json")).unwrap();
+    let errors = cut("unevaluated");
+    assert!(
+        errors.len() == 1 && errors[0].contains("without its final evaluation"),
+        "{errors:?}"
+    );
+    std::fs::copy(
+        other.join("walk/default/seed-2/evaluation.json"),
+        seed2.join("evaluation.json"),
+    )
+    .unwrap();
+    let metrics = std::fs::read_to_string(seed2.join("metrics.csv")).unwrap();
+    let rows: Vec<&str> = metrics.lines().collect();
+    std::fs::write(seed2.join("metrics.csv"), rows[..rows.len() / 2].join("\n") + "\n").unwrap();
+    let errors = cut("short");
+    assert!(
+        errors.len() == 1 && errors[0].contains("seed-2") && errors[0].contains("of its 3300000 samples"),
+        "{errors:?}"
+    );
+    std::fs::remove_dir_all(&scratch).unwrap();
 }
 
 /// Invariant: the learner's two schedules ([`ppo::learn::Schedule`]) give the same update to the

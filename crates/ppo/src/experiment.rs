@@ -19,6 +19,12 @@
 //! motion = true
 //! ```
 //!
+//! - **Recorded arms**: an arm with `recorded_in = "../walk-default"` (a folder beside this file's)
+//!   was trained by that experiment, whose runs of the arm (same name) live in
+//!   `../walk-default/<clip>/<arm>/seed-<n>/`. They are never trained here: each planned seed must
+//!   be there, trained to the end of the same budget (and evaluated), with a `config.json` that
+//!   matches this file's arm (threads aside), else an error names the run. The report reads them from there,
+//!   so an experiment can compare with recorded runs without copying them.
 //! - **Configuration**: each run's config is the defaults, then `[base]`, then its arm (tables merge
 //!   key by key: `[arms.x.motion] weight = 0.1` changes one field of the motion term), then its
 //!   clip, seed, budget and threads, which the experiment alone sets. Unknown fields are errors that
@@ -95,8 +101,11 @@ pub struct PlannedRun {
     pub seed: u64,
     /// Its resolved configuration.
     pub config: PpoConfig,
-    /// Its run directory, `DIR/<clip>/<arm>/seed-<n>`.
+    /// Its run directory, `DIR/<clip>/<arm>/seed-<n>` (under the other experiment's directory for a
+    /// recorded arm).
     pub dir: PathBuf,
+    /// For an arm another experiment trained: that experiment's directory, as in `experiment.json`.
+    pub recorded_in: Option<PathBuf>,
 }
 
 /// Where a run stands on disk.
@@ -108,6 +117,8 @@ pub enum RunState {
     Partial(u64),
     /// At the budget with its final evaluation: skipped.
     Finished,
+    /// Trained by the experiment its arm is recorded in, and checked against this file: skipped.
+    Recorded,
 }
 
 /// A resolved experiment: its plan and every run.
@@ -164,15 +175,19 @@ impl Experiment {
     pub fn load(file: &Path, dir: Option<&Path>) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
         let parsed: ExperimentFile = toml::from_str(&text).with_context(|| format!("{}", file.display()))?;
-        let dir = match dir {
-            Some(d) => d.to_owned(),
-            None => file.parent().map_or_else(|| PathBuf::from("."), Path::to_owned),
-        };
-        Self::resolve(parsed, &dir).with_context(|| format!("{}", file.display()))
+        let file_dir = file.parent().map_or_else(|| PathBuf::from("."), Path::to_owned);
+        let dir = dir.map_or_else(|| file_dir.clone(), Path::to_owned);
+        Self::resolve_from(parsed, &dir, &file_dir).with_context(|| format!("{}", file.display()))
     }
 
-    /// Resolves a parsed experiment file into runs under `dir`.
+    /// Resolves a parsed experiment file, read from the folder `dir`, into runs under `dir`.
     pub fn resolve(file: ExperimentFile, dir: &Path) -> anyhow::Result<Self> {
+        Self::resolve_from(file, dir, dir)
+    }
+
+    /// Resolves a parsed experiment file read from the folder `file_dir` into runs under `dir`
+    /// (recorded arms' folders are relative to `file_dir`; made absolute when `dir` is elsewhere).
+    pub fn resolve_from(file: ExperimentFile, dir: &Path, file_dir: &Path) -> anyhow::Result<Self> {
         safe_name("name", &file.name)?;
         if file.clips.is_empty() {
             bail!("clips: the list is empty");
@@ -232,6 +247,38 @@ impl Experiment {
         }
         let mut base = file.base.clone();
         motion_as_table(&mut base);
+        let mut recorded_in = std::collections::BTreeMap::new();
+        for arm in &arm_names {
+            let Some(toml::Value::Table(overrides)) = file.arms.get(arm) else {
+                bail!("arms.{arm}: expected a table of overrides (an empty one is the base)");
+            };
+            match overrides.get("recorded_in") {
+                None => {}
+                Some(toml::Value::String(other)) => {
+                    let other = PathBuf::from(other);
+                    crate::report::check_recorded_in(&other)
+                        .map_err(|e| anyhow::anyhow!("arms.{arm}.recorded_in: {e}"))?;
+                    let canonical = |p: &Path| p.canonicalize().ok();
+                    if canonical(&file_dir.join(&other)).is_some_and(|o| Some(o) == canonical(file_dir)) {
+                        bail!(
+                            "arms.{arm}.recorded_in: {} is this experiment's own folder",
+                            other.display()
+                        );
+                    }
+                    let other = if dir == file_dir || canonical(dir).is_some_and(|d| Some(d) == canonical(file_dir)) {
+                        other
+                    } else {
+                        std::path::absolute(file_dir.join(&other))
+                            .with_context(|| format!("arms.{arm}.recorded_in: {}", other.display()))?
+                    };
+                    recorded_in.insert(arm.clone(), other);
+                }
+                Some(v) => bail!(
+                    "arms.{arm}.recorded_in: expected the folder (a string such as \"../walk-default\") of the \
+                     experiment that trained this arm's runs, found {v}"
+                ),
+            }
+        }
         let mut runs = Vec::new();
         for &seed in &file.seeds {
             for (clip, clip_name) in file.clips.iter().zip(&clip_names) {
@@ -246,6 +293,7 @@ impl Experiment {
                     }
                     let mut table = base.clone();
                     let mut overrides = overrides.clone();
+                    overrides.remove("recorded_in");
                     motion_as_table(&mut overrides);
                     merge(&mut table, &overrides);
                     table.insert("clip".into(), toml::Value::String(clip.clone()));
@@ -258,12 +306,16 @@ impl Experiment {
                     config
                         .validate()
                         .map_err(|e| anyhow::anyhow!("arms.{arm}: config: {e}"))?;
+                    let under = recorded_in
+                        .get(arm)
+                        .map_or_else(|| dir.to_owned(), |other| dir.join(other));
                     runs.push(PlannedRun {
                         clip: clip_name.clone(),
                         arm: arm.clone(),
                         seed,
-                        dir: ExperimentSpec::run_dir(dir, clip_name, arm, seed),
+                        dir: ExperimentSpec::run_dir(&under, clip_name, arm, seed),
                         config,
+                        recorded_in: recorded_in.get(arm).cloned(),
                     });
                 }
             }
@@ -276,6 +328,7 @@ impl Experiment {
                 baseline,
                 seeds: file.seeds,
                 samples: file.samples,
+                recorded_in,
             },
             parallel,
             threads_per_run: file.threads_per_run,
@@ -290,6 +343,18 @@ impl Experiment {
     pub fn state(run: &PlannedRun) -> anyhow::Result<RunState> {
         let ckpt = run.dir.join(CHECKPOINT);
         let saved_json = run.dir.join("config.json");
+        if let Some(other) = &run.recorded_in
+            && !(saved_json.is_file() && run.dir.join("metrics.csv").is_file())
+        {
+            bail!(
+                "{}: arm {} is recorded in {}, which has no run of seed {} (no config.json and metrics.csv \
+                 there): train it in that experiment, or take the seed out of this file",
+                run.dir.display(),
+                run.arm,
+                other.display(),
+                run.seed
+            );
+        }
         let header = if ckpt.exists() {
             Some(checkpoint::read(&ckpt)?.0)
         } else {
@@ -327,6 +392,32 @@ impl Experiment {
                 differing.join("; ")
             );
         }
+        if run.recorded_in.is_some() {
+            if saved.samples != run.config.samples {
+                bail!(
+                    "{}: recorded with a budget of {} samples and this file's is {}: a recorded arm is compared \
+                     at the budget it trained to",
+                    run.dir.display(),
+                    saved.samples,
+                    run.config.samples
+                );
+            }
+            let trained = match &header {
+                Some(h) => h.samples,
+                None => last_logged_samples(&run.dir.join("metrics.csv"))?,
+            };
+            let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
+            if trained < run.config.samples || !evaluated {
+                bail!(
+                    "{}: trained {trained} of its {} samples{}: finish it in the experiment it belongs to (or it \
+                     is still training there)",
+                    run.dir.display(),
+                    run.config.samples,
+                    if evaluated { "" } else { " without its final evaluation" }
+                );
+            }
+            return Ok(RunState::Recorded);
+        }
         let Some(header) = header else {
             return Ok(RunState::New);
         };
@@ -342,7 +433,7 @@ impl Experiment {
     /// raised. Returns the runs' states at the end.
     pub fn run(&self, stop: &AtomicBool) -> anyhow::Result<Vec<(PlannedRun, RunState)>> {
         std::fs::create_dir_all(&self.dir).with_context(|| format!("creating {}", self.dir.display()))?;
-        let plan = serde_json::json!({
+        let mut plan = serde_json::json!({
             "name": self.spec.name,
             "clips": self.spec.clips,
             "arms": self.spec.arms,
@@ -352,23 +443,29 @@ impl Experiment {
             "parallel": self.parallel,
             "threads_per_run": self.threads_per_run,
         });
+        if !self.spec.recorded_in.is_empty() {
+            plan["recorded_in"] = serde_json::to_value(&self.spec.recorded_in)?;
+        }
         crate::run::write_atomically(
             &self.dir.join("experiment.json"),
             serde_json::to_string_pretty(&plan)?.as_bytes(),
         )?;
         let mut queue = VecDeque::new();
+        let mut recorded = 0;
         for run in &self.runs {
             match Self::state(run)? {
                 RunState::Finished => {}
+                RunState::Recorded => recorded += 1,
                 state => queue.push_back((run.clone(), state)),
             }
         }
         let total = self.runs.len();
         let pending = queue.len();
         eprintln!(
-            "experiment {}: {total} runs, {} finished, {pending} to train, {} at once, {} thread(s) each, in {}",
+            "experiment {}: {total} runs, {} finished, {recorded} recorded by another experiment, {pending} to \
+             train, {} at once, {} thread(s) each, in {}",
             self.spec.name,
-            total - pending,
+            total - pending - recorded,
             self.parallel,
             self.threads_per_run,
             self.dir.display()
@@ -428,6 +525,28 @@ impl Experiment {
         }
         self.runs.iter().map(|r| Ok((r.clone(), Self::state(r)?))).collect()
     }
+}
+
+/// The `samples` figure of the last row of a `metrics.csv` (0 for a header alone).
+fn last_logged_samples(path: &Path) -> anyhow::Result<u64> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    let header = lines
+        .next()
+        .with_context(|| format!("{}: empty, expected a header row", path.display()))?;
+    let column = header
+        .split(',')
+        .position(|c| c == "samples")
+        .with_context(|| format!("{}: no \"samples\" column in the header", path.display()))?;
+    let Some(last) = lines.next_back() else {
+        return Ok(0);
+    };
+    let cell = last.split(',').nth(column).unwrap_or("");
+    cell.parse::<f64>()
+        .ok()
+        .filter(|x| x.is_finite() && *x >= 0.0)
+        .map(|x| x as u64)
+        .with_context(|| format!("{}: last row: samples {cell:?}, expected a count", path.display()))
 }
 
 /// A configuration value as the user wrote it: an `f32` field (widened to f64 by serde_json) in its

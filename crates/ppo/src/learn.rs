@@ -23,7 +23,8 @@ use crate::policy::{Actor, Critic, log_prob};
 use crate::rollout::Rollout;
 use crate::train::ValueScale;
 use crate::update::{
-    bound_loss, clip_global_norm, clipped_surrogate, decoupled_surrogate, tensor1, tensor2, to_vec, value_loss,
+    approx_kl, bound_loss, clip_global_norm, clipped_surrogate, decoupled_surrogate, tensor1, tensor2, to_vec,
+    value_loss,
 };
 
 /// The networks and optimisers an update changes.
@@ -46,7 +47,9 @@ pub struct UpdateStats {
     /// Value loss (normalised units).
     pub value_loss: f32,
     /// Approximate KL `(ρ − 1) − ln ρ` of the policy being trained against the policy the ratio is
-    /// clipped around: the behaviour policy, or with `proximal_clip` the policy before this update.
+    /// clipped around: the behaviour policy, or with `proximal_clip` the policy before this update
+    /// ([`crate::update::approx_kl`]; from log-ratios since 2026-12-21, so finite where the ratio
+    /// underflows f32).
     pub approx_kl: f32,
     /// Fraction of samples whose ratio was clipped.
     pub clip_fraction: f32,
@@ -396,6 +399,7 @@ fn actor_gradients(
     let m = b.rows;
     let mu = actor.mean.forward(tensor2(&b.obs, m, b.d_obs, device));
     let lp = log_prob(mu.clone(), actor.log_std.val(), tensor2(&b.actions, m, b.d_act, device));
+    let lp_host = to_vec(lp.clone().inner());
     let (surrogate, ratio) = if decoupled {
         decoupled_surrogate(
             lp,
@@ -412,7 +416,7 @@ fn actor_gradients(
     let r = to_vec(ratio.inner());
     let figures = ActorFigures {
         policy_loss: to_vec(surrogate.inner())[0],
-        approx_kl: r.iter().map(|&x| (x - 1.0) - x.ln()).sum::<f32>() / m as f32,
+        approx_kl: approx_kl(&lp_host, &b.logp_ref),
         clip_fraction: r.iter().filter(|&&x| (x - 1.0).abs() > c.clip_coef).count() as f32 / m as f32,
     };
     (grads, figures)

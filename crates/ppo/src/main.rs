@@ -92,7 +92,12 @@ fn run(cli: Cli, comm: Arc<dyn Collective>) -> anyhow::Result<()> {
             let states = experiment.run(&stop)?;
             let finished = states
                 .iter()
-                .filter(|(_, s)| *s == ppo::experiment::RunState::Finished)
+                .filter(|(_, s)| {
+                    matches!(
+                        s,
+                        ppo::experiment::RunState::Finished | ppo::experiment::RunState::Recorded
+                    )
+                })
                 .count();
             eprintln!("{finished} of {} runs finished", states.len());
             let summary = ppo::report::write_report(&experiment.dir)?;

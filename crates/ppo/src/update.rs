@@ -72,6 +72,32 @@ pub fn value_loss(v_n: Tensor<1>, target_n: Tensor<1>) -> Tensor<1> {
     (v_n - target_n).square().mean() * 0.5
 }
 
+/// Approximate KL divergence `mean((ρ − 1) − ln ρ)` (Schulman's unbiased, non-negative estimator)
+/// of the policy that gave `logp` against the one that gave `logp_ref`, one log-probability per
+/// sample (nats). It is computed from the log-ratio `d = logp − logp_ref` in f64, as `e^d − 1 − d`:
+/// forming `ρ = e^d` in f32 first underflows to 0 once `d < −87` with subnormals flushed (`−103`
+/// without: a taken action the new policy finds far less likely, which happens in a 36-D action
+/// space with σ = 0.05), and `ln 0` made the figure
+/// infinite. However far the policy moves towards *less* likely actions, the figure stays finite; it
+/// overflows f32 only if some `d` exceeds about 88 + ln(samples) nats, and against the behaviour
+/// policy `d` is at most half the sampled noise's squared norm (about 18 nats in 36 dimensions).
+#[must_use]
+pub fn approx_kl(logp: &[f32], logp_ref: &[f32]) -> f32 {
+    let n = logp.len().min(logp_ref.len());
+    if n == 0 {
+        return 0.0;
+    }
+    let sum: f64 = logp
+        .iter()
+        .zip(logp_ref)
+        .map(|(&lp, &lr)| {
+            let d = f64::from(lp) - f64::from(lr);
+            d.exp_m1() - d
+        })
+        .sum();
+    (sum / n as f64) as f32
+}
+
 struct ParamIds(Vec<(ParamId, usize)>);
 
 impl ModuleVisitor for ParamIds {

@@ -49,7 +49,7 @@ pub fn write_report(dir: &Path) -> Result<ReportSummary, ReportError> {
 fn read_arm(dir: &Path, spec: &ExperimentSpec, clip: &str, arm: &str) -> Result<ArmSummary, ReportError> {
     let (mut runs, mut not_run) = (Vec::new(), Vec::new());
     for &seed in &spec.seeds {
-        let run_dir = ExperimentSpec::run_dir(dir, clip, arm, seed);
+        let run_dir = spec.arm_run_dir(dir, clip, arm, seed);
         if !run_dir.join("metrics.csv").is_file() {
             not_run.push(seed);
             continue;
@@ -348,6 +348,62 @@ mod tests {
             assert!(colours.contains(&[0x1f, 0x77, 0xb4]) && colours.contains(&[0xd6, 0x27, 0x28]));
         }
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// An arm recorded in another experiment is read from that experiment's folder: the fixture's
+    /// baseline runs moved to a sibling folder give the same baseline summary when the plan says
+    /// where they are, and the report says so. Control: the same plan without `recorded_in` finds
+    /// no baseline run.
+    #[test]
+    fn a_recorded_arm_is_read_from_the_experiment_that_trained_it() {
+        let dir = experiment("recorded-here");
+        let here = write_report(&dir).unwrap();
+        let parent = fixture::temp_dir("recorded-parent");
+        let (other, moved) = (parent.join("other"), parent.join("moved"));
+        std::fs::create_dir_all(other.join("walk")).unwrap();
+        std::fs::rename(dir.join("walk/baseline"), other.join("walk/baseline")).unwrap();
+        std::fs::rename(&dir, &moved).unwrap();
+        let plan = |recorded: &str| {
+            format!(
+                r#"{{"name": "walk-motion", "clips": ["walk"], "arms": ["baseline", "motion"],
+                    "baseline": "baseline", "seeds": [1, 2, 3, 4], "samples": 1000000{recorded}}}"#
+            )
+        };
+        std::fs::write(
+            moved.join("experiment.json"),
+            plan(r#", "recorded_in": {"baseline": "../other"}"#),
+        )
+        .unwrap();
+        let read = write_report(&moved).unwrap();
+        let arm = |s: &ReportSummary| s.clip("walk").unwrap().arm("baseline").unwrap().clone();
+        let (want, got) = (arm(&here), arm(&read));
+        assert_eq!((got.runs.len(), got.not_run.clone()), (3, vec![4]));
+        let first_07 = Metric::SamplesTo {
+            level: 0.7,
+            sustained: false,
+        };
+        assert_eq!(
+            got.metric(first_07).unwrap().values,
+            want.metric(first_07).unwrap().values
+        );
+        let text = std::fs::read_to_string(moved.join("report.md")).unwrap();
+        assert!(
+            text.contains("Arm baseline: its runs were trained by the experiment in `../other`"),
+            "{text}"
+        );
+
+        std::fs::write(moved.join("experiment.json"), plan("")).unwrap();
+        let without = write_report(&moved).unwrap();
+        assert_eq!(arm(&without).runs.len(), 0, "control: the runs are not in this folder");
+        for bad in [
+            r#", "recorded_in": {"motion2": "../other"}"#,
+            r#", "recorded_in": {"baseline": "other"}"#,
+        ] {
+            std::fs::write(moved.join("experiment.json"), plan(bad)).unwrap();
+            let err = write_report(&moved).unwrap_err().to_string();
+            assert!(err.contains("experiment.json") && err.contains("recorded_in"), "{err}");
+        }
+        std::fs::remove_dir_all(&parent).unwrap();
     }
 
     #[test]

@@ -112,7 +112,15 @@ pub fn render(summary: &ReportSummary) -> String {
         .collect();
     let _ = writeln!(s, "- Arms: {}", list(&arms));
     let _ = writeln!(s, "- Seeds planned: {}", list(&spec.seeds));
-    let _ = writeln!(s, "- Budget: {:.2} M samples per run\n", spec.samples as f64 / 1e6);
+    let _ = writeln!(s, "- Budget: {:.2} M samples per run", spec.samples as f64 / 1e6);
+    for (arm, other) in &spec.recorded_in {
+        let _ = writeln!(
+            s,
+            "- Arm {arm}: its runs were trained by the experiment in `{}` and are read from there",
+            other.display()
+        );
+    }
+    s += "\n";
     s += &header(&["clip", "arm", "seeds with data", "reached budget", "not run yet"]);
     for clip in &summary.clips {
         for arm in &clip.arms {

@@ -2,7 +2,8 @@
 //!
 //! # Brief overview
 //! - [`ExperimentSpec`]: `DIR/experiment.json`, the plan the runner wrote; runs live in
-//!   `DIR/<clip>/<arm>/seed-<n>/` with `metrics.csv` and, once evaluated, `evaluation.json`.
+//!   `DIR/<clip>/<arm>/seed-<n>/` with `metrics.csv` and, once evaluated, `evaluation.json` (or, for
+//!   an arm another experiment recorded, under that experiment's directory).
 //! - [`run_summary`] → [`RunSummary`]: one run's tests, the samples and wall time at which it first
 //!   (and sustainedly, [`SUSTAIN_TESTS`] tests in a row) reached each of [`LEVELS`], censored at the
 //!   budget when it did not, its AUC and its final return.
@@ -23,7 +24,7 @@ pub use run::{
     Crossing, FINAL_TESTS, FinalReturn, FinalSource, LEVELS, LevelCrossings, RunSummary, SUSTAIN_TESTS, Test, auc,
     first_at_or_above, run_summary,
 };
-pub use spec::ExperimentSpec;
+pub use spec::{ExperimentSpec, check_recorded_in};
 pub use summary::{ArmSummary, ClipSummary, Comparison, Metric, MetricSummary, ReportSummary, SeedRun};
 
 mod curves;

@@ -1,6 +1,7 @@
 //! `experiment.json`: what the runner planned (clips × arms × seeds at one sample budget).
 
-use std::path::{Path, PathBuf};
+use std::collections::BTreeMap;
+use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -24,6 +25,12 @@ pub struct ExperimentSpec {
     pub seeds: Vec<u64>,
     /// Sample budget of every run (environment control steps).
     pub samples: u64,
+    /// Arms whose runs another experiment trained: arm → that experiment's directory, relative to
+    /// this one (`../walk-default`). Their runs are read from `<that>/<clip>/<arm>/seed-<n>/`, so a
+    /// comparison reuses recorded runs without copies; the runner checks them against this
+    /// experiment's file and never trains them.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub recorded_in: BTreeMap<String, PathBuf>,
 }
 
 impl ExperimentSpec {
@@ -63,7 +70,33 @@ impl ExperimentSpec {
                 return fail(format!("{name:?} cannot be a directory name"));
             }
         }
+        for (arm, other) in &self.recorded_in {
+            if !self.arms.contains(arm) {
+                return fail(format!(
+                    "\"recorded_in\" names {arm:?}, not one of the arms {:?}",
+                    self.arms
+                ));
+            }
+            // The runner writes an absolute path when the runs go somewhere other than the file's folder.
+            if let Err(reason) = if other.is_absolute() {
+                Ok(())
+            } else {
+                check_recorded_in(other)
+            } {
+                return fail(format!("\"recorded_in\" of arm {arm:?}: {reason}"));
+            }
+        }
         Ok(())
+    }
+
+    /// The directory of one run of `arm`: `dir/<clip>/<arm>/seed-<seed>`, or under the experiment
+    /// directory `arm` is [recorded in](Self::recorded_in).
+    #[must_use]
+    pub fn arm_run_dir(&self, dir: &Path, clip: &str, arm: &str, seed: u64) -> PathBuf {
+        match self.recorded_in.get(arm) {
+            Some(other) => Self::run_dir(&dir.join(other), clip, arm, seed),
+            None => Self::run_dir(dir, clip, arm, seed),
+        }
     }
 
     /// The directory of one run: `dir/<clip>/<arm>/seed-<seed>`.
@@ -71,6 +104,23 @@ impl ExperimentSpec {
     pub fn run_dir(dir: &Path, clip: &str, arm: &str, seed: u64) -> PathBuf {
         dir.join(clip).join(arm).join(format!("seed-{seed}"))
     }
+}
+
+/// Why `other` cannot be the folder of an experiment that recorded an arm's runs, if it cannot: it
+/// must be a relative path (so the experiment folder can move with its neighbours) that leaves
+/// this folder (`..` first: an experiment's own subfolders hold its runs).
+pub fn check_recorded_in(other: &Path) -> Result<(), String> {
+    let mut parts = other.components();
+    if other.is_absolute() || !matches!(parts.next(), Some(Component::ParentDir)) {
+        return Err(format!(
+            "{} must be relative to this experiment's folder and start with .. (for example ../walk-default)",
+            other.display()
+        ));
+    }
+    if other.components().count() < 2 {
+        return Err(format!("{} is not another experiment's folder", other.display()));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
