@@ -1497,6 +1497,23 @@ fn a_recorded_arm_is_checked_against_the_experiment_that_trained_it_and_never_tr
     let err = plan(&own_folder).unwrap_err().to_string();
     assert!(err.contains("this experiment's own folder"), "{err}");
 
+    // With the runs put elsewhere (`ppo experiment FILE --out DIR`), the recorded folder is still
+    // the one beside the file, written as an absolute path.
+    let out = std::env::temp_dir().join(format!("mimic-recorded-out-{}", std::process::id()));
+    let moved = Experiment::load(&dir.join("experiment.toml"), Some(&out)).unwrap();
+    let recorded_at = moved.spec.recorded_in.get("default").unwrap();
+    assert!(recorded_at.is_absolute(), "{}", recorded_at.display());
+    assert_eq!(recorded_at.canonicalize().unwrap(), other.canonicalize().unwrap());
+    let run = moved.runs.iter().find(|r| r.arm == "default").unwrap();
+    assert!(matches!(Experiment::state(run), Ok(RunState::Recorded)));
+    assert!(
+        moved
+            .runs
+            .iter()
+            .filter(|r| r.arm != "default")
+            .all(|r| r.dir.starts_with(&out))
+    );
+
     let own = states(&text.replace(recorded, ""));
     assert!(
         own.iter()
