@@ -249,8 +249,9 @@ impl Experiment {
         motion_as_table(&mut base);
         let mut recorded_in = std::collections::BTreeMap::new();
         for arm in &arm_names {
+            // (an arm that is not a table is an error below, where the overrides are merged)
             let Some(toml::Value::Table(overrides)) = file.arms.get(arm) else {
-                bail!("arms.{arm}: expected a table of overrides (an empty one is the base)");
+                continue;
             };
             match overrides.get("recorded_in") {
                 None => {}
@@ -402,16 +403,15 @@ impl Experiment {
                     run.config.samples
                 );
             }
-            let trained = match &header {
-                Some(h) => h.samples,
-                None => last_logged_samples(&run.dir.join("metrics.csv"))?,
-            };
+            // What the report will read: metrics.csv's last row (rows past a resume superseded).
+            let logged = crate::report::run_summary(&run.dir, run.config.samples)?;
             let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
-            if trained < run.config.samples || !evaluated {
+            if !logged.reached_budget || !evaluated {
                 bail!(
-                    "{}: trained {trained} of its {} samples{}: finish it in the experiment it belongs to (or it \
-                     is still training there)",
+                    "{}: trained {} of its {} samples{}: finish it in the experiment it belongs to (or it is \
+                     still training there)",
                     run.dir.display(),
+                    logged.last_samples,
                     run.config.samples,
                     if evaluated { "" } else { " without its final evaluation" }
                 );
@@ -525,28 +525,6 @@ impl Experiment {
         }
         self.runs.iter().map(|r| Ok((r.clone(), Self::state(r)?))).collect()
     }
-}
-
-/// The `samples` figure of the last row of a `metrics.csv` (0 for a header alone).
-fn last_logged_samples(path: &Path) -> anyhow::Result<u64> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-    let header = lines
-        .next()
-        .with_context(|| format!("{}: empty, expected a header row", path.display()))?;
-    let column = header
-        .split(',')
-        .position(|c| c == "samples")
-        .with_context(|| format!("{}: no \"samples\" column in the header", path.display()))?;
-    let Some(last) = lines.next_back() else {
-        return Ok(0);
-    };
-    let cell = last.split(',').nth(column).unwrap_or("");
-    cell.parse::<f64>()
-        .ok()
-        .filter(|x| x.is_finite() && *x >= 0.0)
-        .map(|x| x as u64)
-        .with_context(|| format!("{}: last row: samples {cell:?}, expected a count", path.display()))
 }
 
 /// A configuration value as the user wrote it: an `f32` field (widened to f64 by serde_json) in its

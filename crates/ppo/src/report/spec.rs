@@ -78,11 +78,9 @@ impl ExperimentSpec {
                 ));
             }
             // The runner writes an absolute path when the runs go somewhere other than the file's folder.
-            if let Err(reason) = if other.is_absolute() {
-                Ok(())
-            } else {
-                check_recorded_in(other)
-            } {
+            if !other.is_absolute()
+                && let Err(reason) = check_recorded_in(other)
+            {
                 return fail(format!("\"recorded_in\" of arm {arm:?}: {reason}"));
             }
         }
