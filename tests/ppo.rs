@@ -241,6 +241,121 @@ fn save_kill_resume_gives_the_same_parameters_as_running_straight_through() {
     assert_ne!(params(&other).0, a.0);
 }
 
+/// An f32 per 4 little-endian bytes (a [`ppo::inference::FrozenMlp`]'s parameters).
+fn f32s(bytes: &[u8]) -> Vec<f32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Invariant: with `policy_average_samples = τ`, the policy that is tested (`mean_policy`) is the
+/// exponential moving average of the live mean network, `x ← x + w·(y − x)` with
+/// `w = 1 − e^(−n/τ)` after each iteration of `n` samples, started at the initial network; training
+/// is the live policy's to the bit; and the average travels in the checkpoint, so a resumed run's
+/// is the uninterrupted run's. Controls: the average differs from the live network (so the
+/// comparisons can fail); without averaging `mean_policy` is the live policy; a checkpoint with an
+/// average and a run without one (or the reverse) refuse each other, naming the setting.
+#[test]
+fn the_tested_policy_is_the_moving_average_of_the_live_one_and_training_is_unchanged() {
+    use ppo::inference::FrozenMlp;
+    use ppo::train::Trainer;
+    let tau = 300;
+    let averaging = PpoConfig {
+        policy_average_samples: tau,
+        ..small()
+    };
+    let mut live = Trainer::new(small(), PointEnv::new(4, 9));
+    let mut averaged = Trainer::new(averaging.clone(), PointEnv::new(4, 9));
+    let mut expected = f32s(&FrozenMlp::of(&live.actor.mean).to_le_bytes());
+    let w = (1.0 - (-(4.0 * 32.0) / tau as f64).exp()) as f32;
+    for _ in 0..4 {
+        live.iteration().unwrap();
+        averaged.iteration().unwrap();
+        let y = f32s(&FrozenMlp::of(&live.actor.mean).to_le_bytes());
+        for (x, y) in expected.iter_mut().zip(y) {
+            *x += w * (y - *x);
+        }
+    }
+    assert_eq!(params(&live), params(&averaged), "averaging changed training");
+    let average = f32s(&averaged.averaged_mean.as_ref().unwrap().to_le_bytes());
+    assert_eq!(
+        bits(&average),
+        bits(&expected),
+        "the average is not the EMA of the live networks"
+    );
+    let now = f32s(&FrozenMlp::of(&averaged.actor.mean).to_le_bytes());
+    let moved = average.iter().zip(&now).filter(|(a, b)| a != b).count();
+    assert!(
+        moved * 2 > now.len(),
+        "control: the average differs from the live network ({moved} of {})",
+        now.len()
+    );
+
+    // The policies that act: the average with averaging, the live network without.
+    let obs = vec![0.3_f32; live.envs.observation_len()];
+    let act = |mut p: ppo::train::MeanPolicy| p.act(&obs).to_vec();
+    let (tested, lived) = (act(averaged.mean_policy()), act(averaged.live_mean_policy()));
+    assert_eq!(
+        bits(&lived),
+        bits(&act(live.mean_policy())),
+        "live policies of the same training"
+    );
+    assert_ne!(
+        bits(&tested),
+        bits(&lived),
+        "the tested policy is the average, not the live one"
+    );
+
+    // Resume: the average after 2 + 2 iterations through a checkpoint is the straight run's.
+    let dir = std::env::temp_dir().join(format!("mimic-average-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("checkpoint.mimic");
+    let mut first = Trainer::new(averaging.clone(), PointEnv::new(4, 9));
+    for _ in 0..2 {
+        first.iteration().unwrap();
+    }
+    ppo::checkpoint::save(&first, &ckpt).unwrap();
+    drop(first);
+    let mut resumed = Trainer::new(averaging.clone(), PointEnv::new(4, 9));
+    ppo::checkpoint::restore(&mut resumed, &ckpt).unwrap();
+    for _ in 0..2 {
+        resumed.iteration().unwrap();
+    }
+    let resumed_average = f32s(&resumed.averaged_mean.as_ref().unwrap().to_le_bytes());
+    assert_eq!(
+        bits(&resumed_average),
+        bits(&average),
+        "the average did not resume exactly"
+    );
+    assert_eq!(bits(&act(resumed.mean_policy())), bits(&tested));
+    assert_eq!(
+        bits(&act(resumed.live_mean_policy())),
+        bits(&lived),
+        "`--eval --live`'s policy"
+    );
+
+    // A run that does not average refuses an averaged checkpoint, and the reverse.
+    let mut plain = Trainer::new(small(), PointEnv::new(4, 9));
+    let e = ppo::checkpoint::restore(&mut plain, &ckpt).unwrap_err().to_string();
+    assert!(
+        e.contains("holds an averaged policy") && e.contains("policy_average_samples = 0"),
+        "{e}"
+    );
+    ppo::checkpoint::save(&live, &ckpt).unwrap();
+    let mut wants = Trainer::new(averaging, PointEnv::new(4, 9));
+    let e = ppo::checkpoint::restore(&mut wants, &ckpt).unwrap_err().to_string();
+    assert!(
+        e.contains("holds no averaged policy") && e.contains("policy_average_samples = 300"),
+        "{e}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn ppo_with_overlap_still_learns_to_reach_a_point() {
     let mut trainer = ppo::train::Trainer::new(
@@ -542,24 +657,30 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
     std::fs::write(&csv, "iteration,samples\n1,2\n").unwrap();
     let err = MetricsWriter::open(&dir).err().unwrap().to_string();
     assert!(err.contains("metrics.csv") && err.contains("columns"), "{err}");
-    // A file from before the two behaviour-weight columns is upgraded: its rows get empty cells
-    // (read as NaN), a row cut short is still dropped, and new rows follow in full.
-    let before = &COLUMNS[..COLUMNS.len() - 2];
+    // A file from before the two behaviour-weight columns, or from before the live test column, is
+    // upgraded: its rows get empty cells (read as NaN), a row cut short is still dropped, and new
+    // rows follow in full.
     assert_eq!(
-        COLUMNS[COLUMNS.len() - 2..],
-        ["behaviour_weight", "behaviour_truncated"]
+        COLUMNS[COLUMNS.len() - 3..],
+        ["behaviour_weight", "behaviour_truncated", "live_normalized_test_return"]
     );
-    let old_row = vec!["1"; before.len()].join(",");
-    std::fs::write(&csv, format!("{}\n{old_row}\n2,81", before.join(","))).unwrap();
-    let mut w = MetricsWriter::open(&dir).unwrap();
-    w.write(&row(3.0)).unwrap();
-    let t = MetricsTable::read(&csv).unwrap();
-    assert_eq!(t.columns, COLUMNS);
-    assert_eq!(t.rows.len(), 2);
-    assert!(
-        t.rows[0][..before.len()].iter().all(|&v| v == 1.0) && t.rows[0][before.len()..].iter().all(|v| v.is_nan())
-    );
-    assert_eq!(t.rows[1], row(3.0));
+    for added in [3, 1] {
+        let before = &COLUMNS[..COLUMNS.len() - added];
+        let old_row = vec!["1"; before.len()].join(",");
+        std::fs::write(&csv, format!("{}\n{old_row}\n2,81", before.join(","))).unwrap();
+        let mut w = MetricsWriter::open(&dir).unwrap();
+        w.write(&row(3.0)).unwrap();
+        let t = MetricsTable::read(&csv).unwrap();
+        assert_eq!(t.columns, COLUMNS);
+        assert_eq!(t.rows.len(), 2);
+        assert!(
+            t.rows[0][..before.len()].iter().all(|&v| v == 1.0) && t.rows[0][before.len()..].iter().all(|v| v.is_nan())
+        );
+        assert_eq!(t.rows[1], row(3.0));
+    }
+    // Control: a header two columns short of this version's is no earlier version's, and is refused.
+    std::fs::write(&csv, format!("{}\n", COLUMNS[..COLUMNS.len() - 2].join(","))).unwrap();
+    assert!(MetricsWriter::open(&dir).is_err());
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -3,7 +3,8 @@
 //! Layout: the magic line `MIMIC-CHECKPOINT 2\n`, an 8-byte little-endian header length, a JSON
 //! header (counters, RNG positions, normaliser, config, section lengths, FNV-1a checksum of the
 //! payload), then the payload: actor, critic, actor optimiser and critic optimiser as Burn records,
-//! and, for a run with `overlap`, the pending rollout (collected, not yet learned on); last, an
+//! for a run with `overlap`, the pending rollout (collected, not yet learned on), and, for a run with
+//! `policy_average_samples`, the averaged mean network (f32 little-endian); last, an
 //! 8-byte FNV-1a 64 of everything before it, so a flipped bit in the header (counters, normaliser,
 //! RNG positions) is caught too. Version-1 files (no trailer) still load, checked by the payload
 //! checksum alone.
@@ -91,9 +92,13 @@ pub struct Header {
     pub normalizer: Normalizer,
     /// Observation and action widths.
     pub dims: (usize, usize),
-    /// Lengths of the payload sections (actor, critic, actor optimiser, critic optimiser, and the
-    /// pending rollout when there is one).
+    /// Lengths of the payload sections (actor, critic, actor optimiser, critic optimiser, the
+    /// pending rollout when there is one, and the averaged mean network when `averaged_policy`).
     pub sections: Vec<u64>,
+    /// Whether the last section is the averaged mean network ([`Trainer::averaged_mean`]; absent
+    /// in checkpoints from before it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub averaged_policy: bool,
     /// FNV-1a 64 of the payload.
     pub checksum: u64,
     /// A data-parallel run's ranks, in rank order (absent for one process): each rank's RNG
@@ -142,7 +147,8 @@ impl ModuleVisitor for ParameterBytes {
     }
 }
 
-/// FNV-1a 64 of every parameter value of both networks (in module order) and of the normaliser:
+/// FNV-1a 64 of every parameter value of both networks (in module order), of the averaged mean network
+/// if the run averages, and of the normaliser:
 /// what every rank of a data-parallel run must hold alike. (Burn's records are not compared: they
 /// carry parameter ids, which Burn draws at random in each process.) Optimiser moments follow from
 /// the gradients, which every rank averages alike; a difference there shows in the parameters at
@@ -152,6 +158,9 @@ pub fn state_digest<E: VecEnvironment>(trainer: &Trainer<E>) -> u64 {
     let mut bytes = ParameterBytes(Vec::new());
     trainer.actor.visit(&mut bytes);
     trainer.critic.visit(&mut bytes);
+    if let Some(avg) = &trainer.averaged_mean {
+        bytes.0.extend_from_slice(&avg.to_le_bytes());
+    }
     bytes
         .0
         .extend_from_slice(&serde_json::to_vec(&trainer.normalizer).unwrap_or_default());
@@ -227,6 +236,9 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
     if let Some(pending) = &trainer.pending {
         blobs.push(pending.to_bytes());
     }
+    if let Some(avg) = &trainer.averaged_mean {
+        blobs.push(avg.to_le_bytes());
+    }
     let payload: Vec<u8> = blobs.concat();
     let header = Header {
         config: trainer.config.clone(),
@@ -242,6 +254,7 @@ pub fn save<E: VecEnvironment>(trainer: &Trainer<E>, path: &Path) -> Result<(), 
         dims: (trainer.envs.observation_len(), trainer.envs.action_len()),
         sections: blobs.iter().map(|b| b.len() as u64).collect(),
         checksum: fnv1a(&payload),
+        averaged_policy: trainer.averaged_mean.is_some(),
         ranks,
     };
     let json = serde_json::to_vec(&header).map_err(|e| corrupt(path, e.to_string()))?;
@@ -339,10 +352,11 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
         sections.push(payload[at..at + len as usize].to_vec());
         at += len as usize;
     }
-    if !(4..=5).contains(&sections.len()) {
+    let most = 5 + usize::from(header.averaged_policy);
+    if !(most - 1..=most).contains(&sections.len()) {
         return Err(corrupt(
             path,
-            format!("expected 4 or 5 sections, found {}", sections.len()),
+            format!("expected {} or {most} sections, found {}", most - 1, sections.len()),
         ));
     }
     Ok((header, sections))
@@ -466,7 +480,29 @@ fn restore_as<E: VecEnvironment>(
         });
     }
     let shuffle_pos = shuffle_word_pos.map(pos).transpose()?;
-    let pending = match sections.get(4) {
+    // The averaged network is the last section; the pending rollout, if any, the fifth.
+    let averaged = match (&trainer.averaged_mean, header.averaged_policy) {
+        (Some(avg), true) => {
+            let mut avg = avg.clone();
+            avg.load_le_bytes(sections.last().expect("4 or more sections"))
+                .map_err(|e| bad("averaged policy", e))?;
+            Some(avg)
+        }
+        (None, false) => None,
+        (mine, _) => {
+            return Err(CheckpointError::Mismatch {
+                path: path.to_owned(),
+                reason: format!(
+                    "{} averaged policy, this run {} (policy_average_samples = {})",
+                    if header.averaged_policy { "holds an" } else { "holds no" },
+                    if mine.is_some() { "averages" } else { "does not" },
+                    trainer.config.policy_average_samples
+                ),
+            });
+        }
+    };
+    let pending_at = sections.len() - usize::from(header.averaged_policy);
+    let pending = match sections[..pending_at].get(4) {
         Some(bytes) => {
             let r = crate::rollout::Rollout::from_bytes(bytes).map_err(|e| corrupt(path, e))?;
             if (r.num_envs, r.num_steps, r.d_obs, r.d_act)
@@ -488,6 +524,7 @@ fn restore_as<E: VecEnvironment>(
         None => None,
     };
     trainer.actor = actor;
+    trainer.averaged_mean = averaged;
     trainer.critic = critic;
     trainer.actor_opt = actor_opt;
     trainer.critic_opt = critic_opt;

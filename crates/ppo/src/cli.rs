@@ -39,6 +39,10 @@ pub struct Cli {
     /// Episodes for --eval.
     #[arg(long, default_value_t = 32)]
     pub episodes: usize,
+    /// With --eval: evaluate the live policy (the last iterate) of a run that averages its policy
+    /// (`policy_average_samples`), instead of the average it tests and keeps.
+    #[arg(long, requires = "eval")]
+    pub live: bool,
     /// A TOML or JSON file with any PpoConfig fields; flags override it. A JSON file is read as a
     /// run's saved `config.json`: fields added since it was written take what that run did, so a
     /// recorded run is retrained as it was.
@@ -66,6 +70,11 @@ pub struct Cli {
     /// keeps IEEE subnormals, as runs before the setting did).
     #[arg(long, num_args = 0..=1, default_missing_value = "true")]
     pub flush_subnormals: Option<bool>,
+    /// Test, evaluate and save an exponential moving average of the policy's parameters with this
+    /// time constant in samples (0 = the live policy; `policy_average_samples` in a config file).
+    /// Changes no training, only the policy that is measured and kept.
+    #[arg(long, value_name = "SAMPLES")]
+    pub policy_average: Option<u64>,
     /// Hidden layer sizes, comma separated (default 1024,512).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
@@ -236,6 +245,9 @@ impl Cli {
         }
         c.motion.enabled |=
             self.motion || self.motion_weight.is_some() || self.motion_window.is_some() || self.motion_scale.is_some();
+        if let Some(n) = self.policy_average {
+            c.policy_average_samples = n;
+        }
         c.curriculum |= self.curriculum;
         c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
         Ok(c)
@@ -258,6 +270,7 @@ impl Cli {
             ("--overlap", self.overlap.is_some()),
             ("--flush-subnormals", self.flush_subnormals.is_some()),
             ("--hidden", self.hidden.is_some()),
+            ("--policy-average", self.policy_average.is_some()),
             ("--reward-preset", self.reward_preset.is_some()),
             ("--motion", self.motion),
             ("--motion-weight", self.motion_weight.is_some()),

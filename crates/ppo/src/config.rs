@@ -124,6 +124,20 @@ pub struct PpoConfig {
     pub final_episodes: usize,
     /// Length of a test episode (s). DeepMimic: 20.
     pub test_episode_s: f64,
+    /// The policy that is tested, evaluated, checkpointed for `--eval` and shown in the viewer: an
+    /// exponential moving (Polyak) average of the actor's mean-network parameters with a time
+    /// constant of this many samples. After an iteration of `n` samples the average moves
+    /// `1 − e^(−n / policy_average_samples)` of the way to the live parameters
+    /// ([`crate::train::Trainer::averaged_mean`]); 0 (the default) tests the live policy, the last
+    /// iterate. Rollouts and updates always use the live policy, so the setting changes no training
+    /// bit, only what is measured and kept; each periodic test then also tests the live policy
+    /// (`live_normalized_test_return` in `metrics.csv`; twice the test time). Why: late in a walk
+    /// run the live policy's test return moves from one iteration to the next (0.72–0.94 over 150
+    /// iterations with 64-step rollouts, `docs/experiments/walk-steps-64`), so one test or final
+    /// evaluation reads one draw of that spread. With 32,768 on walk (3 seeds,
+    /// `docs/experiments/walk-average`) late tests moved half as much and scored a little higher,
+    /// finals were 0.933 against 0.923, and 0.8 was held no sooner.
+    pub policy_average_samples: u64,
     /// Physics of the environments (rate, solver, joint projection, friction, control rate): saved
     /// with the run so that evaluation and the viewer use what training used. Runs saved before this
     /// field existed read as the current defaults.
@@ -167,6 +181,7 @@ impl Default for PpoConfig {
             test_episodes: 8,
             final_episodes: 32,
             test_episode_s: 20.0,
+            policy_average_samples: 0,
             sim: sim::SimConfig::default(),
         }
     }

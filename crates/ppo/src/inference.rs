@@ -189,6 +189,76 @@ impl FrozenMlp {
         }
     }
 
+    /// Moves every weight and bias the fraction `w` of the way to `other`'s: `x ← x + w·(y − x)`
+    /// in f32, one step of an exponential moving (Polyak) average of the parameters
+    /// ([`crate::PpoConfig::policy_average_samples`]).
+    ///
+    /// # Panics
+    /// If `other` has a different shape.
+    pub fn average_toward(&mut self, other: &FrozenMlp, w: f32) {
+        assert!(self.same_shape(other), "averaging networks of different shapes");
+        for (a, b) in self.layers.iter_mut().zip(&other.layers) {
+            for (x, y) in a.weight.iter_mut().zip(&b.weight) {
+                *x += w * (y - *x);
+            }
+            if let (Some(ab), Some(bb)) = (&mut a.bias, &b.bias) {
+                for (x, y) in ab.iter_mut().zip(bb) {
+                    *x += w * (y - *x);
+                }
+            }
+        }
+    }
+
+    /// Whether `other` has the same layers (widths and biases).
+    #[must_use]
+    pub fn same_shape(&self, other: &FrozenMlp) -> bool {
+        self.layers.len() == other.layers.len()
+            && self
+                .layers
+                .iter()
+                .zip(&other.layers)
+                .all(|(a, b)| (a.d_in, a.d_out, a.bias.is_some()) == (b.d_in, b.d_out, b.bias.is_some()))
+    }
+
+    /// Every parameter as little-endian f32, layer by layer (weight `[d_in, d_out]` row-major,
+    /// then bias): what a checkpoint stores.
+    #[must_use]
+    pub fn to_le_bytes(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        for l in &self.layers {
+            for v in l.weight.iter().chain(l.bias.iter().flatten()) {
+                out.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+        out
+    }
+
+    /// Overwrites every parameter from [`FrozenMlp::to_le_bytes`]'s layout; an error says how many
+    /// bytes this network's shape needs when `bytes` has another length.
+    pub fn load_le_bytes(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let params: usize = self
+            .layers
+            .iter()
+            .map(|l| l.weight.len() + l.bias.as_ref().map_or(0, Vec::len))
+            .sum();
+        if bytes.len() != 4 * params {
+            return Err(format!(
+                "{} bytes of parameters, this network has {params} parameters ({} bytes)",
+                bytes.len(),
+                4 * params
+            ));
+        }
+        let mut values = bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")));
+        for l in &mut self.layers {
+            for v in l.weight.iter_mut().chain(l.bias.iter_mut().flatten()) {
+                *v = values.next().expect("length checked");
+            }
+        }
+        Ok(())
+    }
+
     /// Input width.
     #[must_use]
     pub fn d_input(&self) -> usize {

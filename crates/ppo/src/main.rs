@@ -107,7 +107,7 @@ fn run(cli: Cli, comm: Arc<dyn Collective>) -> anyhow::Result<()> {
         None => {}
     }
     if let Some(path) = &cli.eval {
-        let e = evaluate_run(path, cli.episodes)?;
+        let e = evaluate_run(path, cli.episodes, cli.live)?;
         println!("{}", serde_json::to_string_pretty(&e)?);
         return Ok(());
     }

@@ -40,11 +40,14 @@ pub const COLUMNS: &[&str] = &[
     "learn_s",
     "behaviour_weight",
     "behaviour_truncated",
+    "live_normalized_test_return",
 ];
 
-/// The columns before `behaviour_weight` and `behaviour_truncated` were added (2026-12-15): a
-/// `metrics.csv` with this header is upgraded in place on resume, its old rows given empty cells.
-const COLUMNS_BEFORE_BEHAVIOUR: usize = 33;
+/// Earlier versions' headers, as the number of [`COLUMNS`] they began with: before
+/// `behaviour_weight` and `behaviour_truncated` (2026-12-15), and before
+/// `live_normalized_test_return` (2026-12-21). A `metrics.csv` with one of them is upgraded in
+/// place on resume, its old rows given empty cells.
+const EARLIER_HEADERS: [usize; 2] = [33, 35];
 
 /// Appends rows to a run's `metrics.csv`.
 pub struct MetricsWriter {
@@ -140,16 +143,18 @@ pub(crate) fn drop_rows_after(path: &Path, iteration: u64) -> std::io::Result<()
     Ok(())
 }
 
-/// A file written before the behaviour-weight columns existed gets them (empty in its rows);
+/// A file written with one of [`EARLIER_HEADERS`] gets the columns added since (empty in its rows);
 /// returns the file's bytes as they are now.
 fn upgrade(path: &Path, old: Vec<u8>) -> std::io::Result<Vec<u8>> {
-    let previous = COLUMNS[..COLUMNS_BEFORE_BEHAVIOUR].join(",");
     let first = old.split(|&b| b == b'\n').next().unwrap_or_default();
-    if first != previous.as_bytes() {
+    let Some(had) = EARLIER_HEADERS
+        .into_iter()
+        .find(|&n| first == COLUMNS[..n].join(",").as_bytes())
+    else {
         return Ok(old);
-    }
+    };
     let text = String::from_utf8_lossy(&old);
-    let extra = ",".repeat(COLUMNS.len() - COLUMNS_BEFORE_BEHAVIOUR);
+    let extra = ",".repeat(COLUMNS.len() - had);
     let mut out = format!("{}\n", COLUMNS.join(","));
     for line in text.split_inclusive('\n').skip(1) {
         // A row cut short by a kill (no newline) is left for `open` to drop.

@@ -18,7 +18,7 @@ use crate::envs::{ImitationVecEnv, VecEnvironment};
 use crate::evaluate::{Evaluation, evaluate};
 use crate::metrics::{COLUMNS, MetricsWriter, read_column, svg_plot};
 use crate::ranks::RanksLog;
-use crate::train::Trainer;
+use crate::train::{MeanPolicy, Trainer};
 
 /// File name of a run's checkpoint.
 pub const CHECKPOINT: &str = "checkpoint.mimic";
@@ -123,19 +123,30 @@ pub fn curriculum_time_limit_s(samples: u64, anneal_samples: u64, end_s: f64) ->
     0.5 + f * (end_s - 0.5)
 }
 
-/// Evaluates a trainer's deterministic policy. The test return is always DeepMimic's imitation reward
-/// of the run's preset **without** the motion term, so runs with and without it are measured alike.
+/// Evaluates a trainer's deterministic policy ([`Trainer::mean_policy`]: the averaged one with
+/// `policy_average_samples`). The test return is always DeepMimic's imitation reward of the run's
+/// preset **without** the motion term, so runs with and without it are measured alike.
 pub fn evaluate_trainer(
     trainer: &Trainer<ImitationVecEnv>,
     skeleton: &Arc<Skeleton>,
     clip: &Arc<Clip>,
     episodes: usize,
 ) -> anyhow::Result<Evaluation> {
+    evaluate_policy(trainer, skeleton, clip, episodes, trainer.mean_policy())
+}
+
+/// [`evaluate_trainer`] of another of the trainer's policies (such as [`Trainer::live_mean_policy`]).
+pub fn evaluate_policy(
+    trainer: &Trainer<ImitationVecEnv>,
+    skeleton: &Arc<Skeleton>,
+    clip: &Arc<Clip>,
+    episodes: usize,
+    mut policy: MeanPolicy,
+) -> anyhow::Result<Evaluation> {
     let c = &trainer.config;
     crate::subnormals::set_flush_to_zero_in_pool(c.flush_subnormals);
     let mut env = env_config(c);
     env.reward = env.reward.with_motion(false);
-    let mut policy = trainer.mean_policy();
     evaluate(skeleton, clip, &env, c.test_episode_s, episodes, &mut |obs| {
         policy.act(obs).to_vec()
     })
@@ -303,8 +314,19 @@ fn train_ranks(
         }
         let terms = s.reward_terms;
         let mut test = [f64::NAN; 5];
+        let mut live_test = f64::NAN;
         if lead && config.test_every > 0 && trainer.iteration % config.test_every as u64 == 0 {
             let e = evaluate_trainer(&trainer, &skeleton, &clip, config.test_episodes)?;
+            if trainer.averaged_mean.is_some() {
+                live_test = evaluate_policy(
+                    &trainer,
+                    &skeleton,
+                    &clip,
+                    config.test_episodes,
+                    trainer.live_mean_policy(),
+                )?
+                .normalized_return;
+            }
             test = [
                 e.mean_return,
                 e.normalized_return,
@@ -353,6 +375,7 @@ fn train_ranks(
             s.learn_s,
             f64::from(s.behaviour_weight),
             f64::from(s.behaviour_truncated),
+            live_test,
         ];
         assert_eq!(row.len(), COLUMNS.len(), "a metrics row per column");
         if let Some(m) = &mut metrics {
@@ -457,10 +480,17 @@ pub fn load_run(path: &Path) -> anyhow::Result<LoadedRun> {
     })
 }
 
-/// Loads a checkpoint (a file, or a run directory holding one) and evaluates it.
-pub fn evaluate_run(path: &Path, episodes: usize) -> anyhow::Result<Evaluation> {
+/// Loads a checkpoint (a file, or a run directory holding one) and evaluates its policy
+/// ([`Trainer::mean_policy`]), or with `live` its live policy ([`Trainer::live_mean_policy`], the
+/// same unless the run averages).
+pub fn evaluate_run(path: &Path, episodes: usize, live: bool) -> anyhow::Result<Evaluation> {
     let run = load_run(path)?;
-    evaluate_trainer(&run.trainer, &run.skeleton, &run.clip, episodes)
+    let policy = if live {
+        run.trainer.live_mean_policy()
+    } else {
+        run.trainer.mean_policy()
+    };
+    evaluate_policy(&run.trainer, &run.skeleton, &run.clip, episodes, policy)
 }
 
 /// Overlays `column` of several runs on one SVG.

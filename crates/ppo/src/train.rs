@@ -146,6 +146,11 @@ pub struct Trainer<E: VecEnvironment> {
     pub comm: Arc<dyn Collective>,
     /// This rank's figures of the last iteration.
     pub rank_figures: RankFigures,
+    /// With `policy_average_samples` > 0, the exponential moving average of the actor's mean
+    /// network, updated after every iteration ([`Trainer::average_policy`]); it starts as the
+    /// initial network. It is the policy of [`Trainer::mean_policy`] and travels in the
+    /// checkpoint; training never uses it.
+    pub averaged_mean: Option<FrozenMlp>,
     low: Vec<f32>,
     high: Vec<f32>,
 }
@@ -200,6 +205,7 @@ impl<E: VecEnvironment> Trainer<E> {
         shuffle_rng.set_stream(u64::MAX - 2);
         let (low, high) = envs.action_bounds();
         let v_max = 1.0 / (1.0 - config.gamma);
+        let averaged_mean = (config.policy_average_samples > 0).then(|| FrozenMlp::of(&actor.mean));
         Trainer {
             actor_opt: optimizer(config.optimizer),
             critic_opt: optimizer(config.optimizer),
@@ -220,6 +226,7 @@ impl<E: VecEnvironment> Trainer<E> {
             },
             comm,
             rank_figures: RankFigures::default(),
+            averaged_mean,
             low,
             high,
         }
@@ -300,8 +307,10 @@ impl<E: VecEnvironment> Trainer<E> {
             let u = self.learn_on(&rollout);
             (rollout, u)
         };
-        self.samples += (rollout.len() * self.comm.size()) as u64;
+        let learned = (rollout.len() * self.comm.size()) as u64;
+        self.samples += learned;
         self.iteration += 1;
+        self.average_policy(learned);
         let segments = &rollout.segments;
         self.rank_figures = RankFigures {
             samples: rollout.len() as u64,
@@ -317,6 +326,18 @@ impl<E: VecEnvironment> Trainer<E> {
         let stats = self.reduce_stats(stats, &rollout);
         self.rank_figures.traffic = self.comm.traffic().since(traffic_before);
         Ok((stats, rollout.segments))
+    }
+
+    /// Moves [`Trainer::averaged_mean`] (if there is one) toward the live mean network after an
+    /// update on `samples` samples: by `w = 1 − e^(−samples / policy_average_samples)`, so the
+    /// average forgets at the same rate per sample whatever the rollout size. Every rank holds the
+    /// same live network, so every rank's average is the same.
+    fn average_policy(&mut self, samples: u64) {
+        let horizon = self.config.policy_average_samples;
+        if let Some(avg) = &mut self.averaged_mean {
+            let w = 1.0 - (-(samples as f64) / horizon as f64).exp();
+            avg.average_toward(&FrozenMlp::of(&self.actor.mean), w as f32);
+        }
     }
 
     /// The job's row from this rank's: sums over every rank's segments and samples, means over
@@ -471,13 +492,27 @@ impl<E: VecEnvironment> Trainer<E> {
         }
     }
 
-    /// The deterministic policy as it is now (the normaliser and a copy of the mean network), for
-    /// many steps of evaluation.
+    /// The deterministic policy that tests, evaluations and the viewer run: the normaliser and a
+    /// copy of the averaged mean network ([`Trainer::averaged_mean`]), or of the live one with
+    /// `policy_average_samples = 0`.
     #[must_use]
     pub fn mean_policy(&self) -> MeanPolicy {
+        match &self.averaged_mean {
+            Some(avg) => self.policy_with(avg.clone()),
+            None => self.live_mean_policy(),
+        }
+    }
+
+    /// The deterministic live policy (the last iterate), whatever `policy_average_samples` says.
+    #[must_use]
+    pub fn live_mean_policy(&self) -> MeanPolicy {
+        self.policy_with(FrozenMlp::of(&self.actor.mean))
+    }
+
+    fn policy_with(&self, mean: FrozenMlp) -> MeanPolicy {
         MeanPolicy {
             normalizer: self.normalizer.clone(),
-            mean: FrozenMlp::of(&self.actor.mean),
+            mean,
             obs: Vec::new(),
             scratch: Scratch::default(),
         }

@@ -406,6 +406,45 @@ mod tests {
         std::fs::remove_dir_all(&parent).unwrap();
     }
 
+    /// Invariant: a run that tests an averaged policy and the live one gets a row of both
+    /// policies' crossings in `report.md`. Control: the same experiment without the live column
+    /// has no such section.
+    #[test]
+    fn a_run_that_also_tests_the_live_policy_shows_both_in_the_report() {
+        let dir = experiment("live-section");
+        let text = || {
+            write_report(&dir).unwrap();
+            std::fs::read_to_string(dir.join("report.md")).unwrap()
+        };
+        assert!(
+            !text().contains("Averaged and live policy"),
+            "control: no run tests the live policy"
+        );
+        let averaged = [0.3, 0.5, 0.72, 0.75, 0.81, 0.85, 0.9, 0.92, 0.95, 0.95];
+        let live = [0.3, 0.5, 0.6, 0.75, 0.81, 0.7, 0.82, 0.85, 0.86, 0.8];
+        let rows: Vec<_> = (0..20)
+            .map(|i| {
+                let test = (i % 2 == 1).then_some(i / 2);
+                (
+                    (i + 1) as f64 * 5e4,
+                    (i + 1) as f64 * 30.0,
+                    test.map(|k| averaged[k]),
+                    test.map(|k| live[k]),
+                )
+            })
+            .collect();
+        fixture::write_metrics_with_live(&ExperimentSpec::run_dir(&dir, "walk", "motion", 1), &rows);
+        let text = text();
+        assert!(text.contains("### Averaged and live policy in the same runs"), "{text}");
+        // 0.7 first: 0.72 at 0.3 M against 0.75 at 0.4 M; 0.8 sustained: 0.5 M against 0.7 M
+        // (0.82, 0.85, 0.86); the last three tests 0.940 against 0.837.
+        assert!(
+            text.contains("| motion | 1 | 0.30 / 0.40 | 0.30 / 0.40 | 0.50 / 0.50 | 0.50 / 0.70 | 0.70 / 1.00* | 0.70 / 1.00* | 0.940 / 0.837 |"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
     #[test]
     fn a_missing_experiment_json_names_the_file() {
         let dir = fixture::temp_dir("no-experiment");

@@ -6,7 +6,7 @@
 
 use std::fmt::Write;
 
-use super::run::{FINAL_TESTS, FinalSource, RunSummary, SUSTAIN_TESTS};
+use super::run::{Crossing, FINAL_TESTS, FinalSource, RunSummary, SUSTAIN_TESTS, Test};
 use super::stats::{BOOTSTRAP_RESAMPLES, EXACT_SPLITS_MAX, Interval};
 use super::summary::{ArmSummary, ClipSummary, Metric, MetricSummary, ReportSummary};
 
@@ -231,6 +231,7 @@ fn clip_section(s: &mut String, clip: &ClipSummary, baseline: &str) {
         }
     }
     per_seed(s, clip);
+    live_policy(s, clip);
     *s += "\n### Learning curves\n\n";
     for picture in clip
         .pictures
@@ -275,6 +276,75 @@ fn crossing_cell(run: &RunSummary, metric: Metric) -> String {
     match metric.value(run) {
         Some((v, censored)) => value(metric, v) + if censored { "*" } else { "" },
         None => DASH.to_owned(),
+    }
+}
+
+/// Samples in M at a crossing, starred when censored.
+fn crossing_samples(c: &Crossing) -> String {
+    format!("{:.2}{}", c.samples / 1e6, if c.reached { "" } else { "*" })
+}
+
+/// Mean normalised return of the last [`FINAL_TESTS`] tests.
+fn last_tests_mean(tests: &[Test]) -> String {
+    let last = &tests[tests.len().saturating_sub(FINAL_TESTS)..];
+    if last.is_empty() {
+        return DASH.to_owned();
+    }
+    format!(
+        "{:.3}",
+        last.iter().map(|t| t.normalized_return).sum::<f64>() / last.len() as f64
+    )
+}
+
+/// For runs that test an averaged policy and the live one at the same iterations: both policies'
+/// crossings side by side, the same training measured two ways. Nothing for other runs.
+fn live_policy(s: &mut String, clip: &ClipSummary) {
+    let runs: Vec<_> = clip
+        .arms
+        .iter()
+        .flat_map(|a| a.runs.iter().map(move |r| (a, r)))
+        .filter(|(_, r)| !r.run.live_levels.is_empty())
+        .collect();
+    if runs.is_empty() {
+        return;
+    }
+    let _ = write!(
+        s,
+        "\n### Averaged and live policy in the same runs\n\n\
+         These runs test an exponential moving average of the policy's parameters \
+         (`policy_average_samples`); every test also ran the live policy, the last iterate, on the \
+         same training (`live_normalized_test_return`). Each cell is *averaged / live*: samples in \
+         M to each level (* not reached, the value is the censoring bound), then the mean of the \
+         last {FINAL_TESTS} tests.\n\n"
+    );
+    let mut names = vec!["arm".to_owned(), "seed".to_owned()];
+    for level in super::LEVELS {
+        names.push(format!("{level:.1} first"));
+        names.push(format!("{level:.1} sustained"));
+    }
+    names.push(format!("last {FINAL_TESTS} tests"));
+    *s += &header(&names.iter().map(String::as_str).collect::<Vec<_>>());
+    for (arm, r) in runs {
+        let run = &r.run;
+        let mut cells = vec![arm.arm.clone(), r.seed.to_string()];
+        for (a, l) in run.levels.iter().zip(&run.live_levels) {
+            cells.push(format!(
+                "{} / {}",
+                crossing_samples(&a.first),
+                crossing_samples(&l.first)
+            ));
+            cells.push(format!(
+                "{} / {}",
+                crossing_samples(&a.sustained),
+                crossing_samples(&l.sustained)
+            ));
+        }
+        cells.push(format!(
+            "{} / {}",
+            last_tests_mean(&run.tests),
+            last_tests_mean(&run.live_tests)
+        ));
+        *s += &row(&cells);
     }
 }
 

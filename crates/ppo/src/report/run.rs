@@ -93,6 +93,12 @@ pub struct RunSummary {
     pub auc_partial: bool,
     /// Final return; `None` for a run with neither tests nor an evaluation.
     pub final_return: Option<FinalReturn>,
+    /// For a run that tests an averaged policy (`policy_average_samples`), the live policy's tests
+    /// at the same iterations (`live_normalized_test_return`), and their crossings of each of
+    /// [`LEVELS`]: the same training measured with the last iterate. Empty for other runs.
+    pub live_tests: Vec<Test>,
+    /// Crossings of [`RunSummary::live_tests`] (empty with them).
+    pub live_levels: Vec<LevelCrossings>,
 }
 
 impl RunSummary {
@@ -132,32 +138,66 @@ pub fn run_summary(run_dir: &Path, budget: u64) -> Result<RunSummary, ReportErro
         })
     };
     let (si, wi, ri) = (column("samples")?, column("wall_s")?, column("normalized_test_return")?);
+    // Files from before the live column have none.
+    let li = table.column_index("live_normalized_test_return");
     let (mut last_samples, mut last_wall_s) = (0.0, 0.0);
     let mut tests: Vec<Test> = Vec::new();
+    let mut live_tests: Vec<Test> = Vec::new();
     for row in &table.rows {
         let (samples, wall_s) = (row[si], row[wi]);
         if !samples.is_finite() {
             continue;
         }
         // A resume from an earlier checkpoint rewrites rows past it: the later rows supersede.
-        while tests.last().is_some_and(|t| t.samples >= samples) {
-            tests.pop();
+        for t in [&mut tests, &mut live_tests] {
+            while t.last().is_some_and(|t| t.samples >= samples) {
+                t.pop();
+            }
         }
         last_samples = samples;
         if wall_s.is_finite() {
             last_wall_s = wall_s;
         }
-        if row[ri].is_finite() && wall_s.is_finite() {
-            tests.push(Test {
-                samples,
-                wall_s,
-                normalized_return: row[ri],
-            });
+        for (t, i) in [(&mut tests, Some(ri)), (&mut live_tests, li)] {
+            if let Some(i) = i
+                && row[i].is_finite()
+                && wall_s.is_finite()
+            {
+                t.push(Test {
+                    samples,
+                    wall_s,
+                    normalized_return: row[i],
+                });
+            }
         }
     }
     let budget_f = budget as f64;
     let reached_budget = last_samples >= budget_f;
-    let levels = LEVELS
+    let curve: Vec<(f64, f64)> = tests.iter().map(|t| (t.samples, t.normalized_return)).collect();
+    let auc_end = if reached_budget { budget_f } else { last_samples };
+    Ok(RunSummary {
+        budget_samples: budget,
+        last_samples,
+        last_wall_s,
+        reached_budget,
+        levels: crossings(&tests, budget_f, last_samples, last_wall_s),
+        auc: auc(&curve, auc_end),
+        auc_partial: !reached_budget,
+        final_return: final_return(run_dir, &tests)?,
+        tests,
+        live_levels: if live_tests.is_empty() {
+            Vec::new()
+        } else {
+            crossings(&live_tests, budget_f, last_samples, last_wall_s)
+        },
+        live_tests,
+    })
+}
+
+/// When `tests` first and stably reached each of [`LEVELS`], censored at the budget (or the last
+/// row, if later) and the last wall time when not reached.
+fn crossings(tests: &[Test], budget_f: f64, last_samples: f64, last_wall_s: f64) -> Vec<LevelCrossings> {
+    LEVELS
         .iter()
         .map(|&level| {
             // The last iteration can overshoot the budget by part of a batch: a level first
@@ -176,24 +216,11 @@ pub fn run_summary(run_dir: &Path, budget: u64) -> Result<RunSummary, ReportErro
             };
             LevelCrossings {
                 level,
-                first: at(first_at_or_above(&tests, level, 1)),
-                sustained: at(first_at_or_above(&tests, level, SUSTAIN_TESTS)),
+                first: at(first_at_or_above(tests, level, 1)),
+                sustained: at(first_at_or_above(tests, level, SUSTAIN_TESTS)),
             }
         })
-        .collect();
-    let curve: Vec<(f64, f64)> = tests.iter().map(|t| (t.samples, t.normalized_return)).collect();
-    let auc_end = if reached_budget { budget_f } else { last_samples };
-    Ok(RunSummary {
-        budget_samples: budget,
-        last_samples,
-        last_wall_s,
-        reached_budget,
-        levels,
-        auc: auc(&curve, auc_end),
-        auc_partial: !reached_budget,
-        final_return: final_return(run_dir, &tests)?,
-        tests,
-    })
+        .collect()
 }
 
 /// Index of the first test that starts a run of `consecutive` tests all `>= level`.
@@ -354,6 +381,48 @@ mod tests {
         assert!((auc(&curve, 0.75) - 0.513_625 / 0.75).abs() < 1e-12);
         assert_eq!(auc(&[], 1.0), 0.0);
         assert!((auc(&[(0.5, 1.0)], 1.0) - 0.5).abs() < 1e-12);
+    }
+
+    /// Invariant: a run that tests an averaged policy and the live one has the live policy's
+    /// crossings timed from its own column, at the same rows; a resume that rewinds supersedes
+    /// both. Control: a run without the live column has none, and its averaged crossings are
+    /// unchanged by the live column's presence.
+    #[test]
+    fn the_live_policys_tests_are_timed_from_their_own_column() {
+        let dir = fixture::temp_dir("live-column");
+        let averaged = [0.5, 0.81, 0.82, 0.85, 0.86, 0.9, 0.91, 0.92];
+        let live = [0.6, 0.82, 0.7, 0.85, 0.79, 0.88, 0.84, 0.86];
+        let row = |i: usize| {
+            (
+                (i + 1) as f64 * 1e5,
+                (i + 1) as f64 * 10.0,
+                Some(averaged[i]),
+                Some(live[i]),
+            )
+        };
+        // A run killed after testing at 0.7 and 0.8 M (junk here) and resumed from 0.6 M: the
+        // rewritten rows supersede them.
+        let mut rows: Vec<_> = (0..6).map(row).collect();
+        rows.extend([(7e5, 65.0, Some(0.1), Some(0.1)), (8e5, 66.0, Some(0.1), Some(0.1))]);
+        rows.extend((6..8).map(row));
+        fixture::write_metrics_with_live(&dir, &rows);
+        let run = run_summary(&dir, 1_000_000).unwrap();
+        let at = |levels: &[LevelCrossings], level: f64| *levels.iter().find(|l| l.level == level).unwrap();
+        assert_eq!(run.live_tests.len(), 8);
+        assert_eq!(run.live_tests[6].normalized_return, 0.84);
+        let (a, l) = (at(&run.levels, 0.8), at(&run.live_levels, 0.8));
+        assert_crossing(a.first, 0.2, 20.0, true);
+        assert_crossing(a.sustained, 0.2, 20.0, true);
+        assert_crossing(l.first, 0.2, 20.0, true);
+        assert_crossing(l.sustained, 0.6, 60.0, true);
+        assert!(!at(&run.live_levels, 0.9).first.reached);
+        // Control: the same averaged tests without the live column.
+        let rows: Vec<_> = rows.iter().map(|&(s, w, t, _)| (s, w, t)).collect();
+        fixture::write_metrics(&dir, &rows);
+        let plain = run_summary(&dir, 1_000_000).unwrap();
+        assert!(plain.live_tests.is_empty() && plain.live_levels.is_empty());
+        assert_eq!(plain.levels, run.levels);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
