@@ -136,7 +136,8 @@ pub struct PpoConfig {
     /// iterations with 64-step rollouts, `docs/experiments/walk-steps-64`), so one test or final
     /// evaluation reads one draw of that spread. With 32,768 on walk (3 seeds,
     /// `docs/experiments/walk-average`) late tests moved half as much and scored a little higher,
-    /// finals were 0.933 against 0.923, and 0.8 was held no sooner.
+    /// finals were 0.933 against 0.923, and 0.8 was held no sooner; on spinkick (2 seeds) tests were
+    /// steadier but both finals lower.
     pub policy_average_samples: u64,
     /// Physics of the environments (rate, solver, joint projection, friction, control rate): saved
     /// with the run so that evaluation and the viewer use what training used. Runs saved before this
