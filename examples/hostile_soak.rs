@@ -8,23 +8,14 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
+use mimic::args::u64_flag;
 use mimic::kinematics::{Clip, ClipOptions, humanoid3d};
 use mimic::ppo::run::{resolve_clip, shipped_clips};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let value = |flag: &str, default: u64| -> anyhow::Result<u64> {
-        match args.iter().position(|a| a == flag) {
-            None => Ok(default),
-            Some(i) => args
-                .get(i + 1)
-                .with_context(|| format!("{flag} needs a number"))?
-                .replace('_', "")
-                .parse()
-                .with_context(|| format!("{flag}: expected a non-negative integer")),
-        }
-    };
+    let value = |flag: &str, default: u64| u64_flag(&args, flag, default).map_err(anyhow::Error::msg);
     let steps = value("--steps", 10_000_000)?;
     let seed = value("--seed", 1)?;
     let skeleton = Arc::new(humanoid3d());

@@ -8,7 +8,8 @@
 //! The run must not average already (its checkpoint then holds the average, not this one's start).
 use std::path::PathBuf;
 
-use anyhow::{Context, bail};
+use anyhow::bail;
+use mimic::args::u64_flag;
 use mimic::ppo::inference::FrozenMlp;
 use mimic::ppo::{checkpoint, run};
 
@@ -17,17 +18,7 @@ fn main() -> anyhow::Result<()> {
     let Some(dir) = args.first().filter(|a| !a.starts_with("--")) else {
         bail!("usage: policy_spread RUN_DIR [--iterations N] [--every K] [--average SAMPLES]");
     };
-    let value = |flag: &str, default: u64| -> anyhow::Result<u64> {
-        match args.iter().position(|a| a == flag) {
-            None => Ok(default),
-            Some(i) => args
-                .get(i + 1)
-                .with_context(|| format!("{flag} needs a number"))?
-                .replace('_', "")
-                .parse()
-                .with_context(|| format!("{flag}: expected a positive integer")),
-        }
-    };
+    let value = |flag: &str, default: u64| u64_flag(&args, flag, default).map_err(anyhow::Error::msg);
     let (iterations, every, average) = (
         value("--iterations", 150)?,
         value("--every", 5)?,

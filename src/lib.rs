@@ -7,6 +7,8 @@
 //! - [`ppo`]: the PPO trainer on Burn.
 //! - [`soak`]: the hostile-action soak (random, extreme and non-finite actions, random pushes) of
 //!   every shipped clip's environment.
+//! - [`args`]: the examples' numeric flags.
+pub mod args;
 pub use kinematics;
 pub use ppo;
 pub use reward;

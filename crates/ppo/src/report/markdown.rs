@@ -6,7 +6,7 @@
 
 use std::fmt::Write;
 
-use super::run::{Crossing, FINAL_TESTS, FinalSource, RunSummary, SUSTAIN_TESTS, Test};
+use super::run::{Crossing, FINAL_TESTS, FinalSource, RunSummary, SUSTAIN_TESTS, Test, last_tests_mean};
 use super::stats::{BOOTSTRAP_RESAMPLES, EXACT_SPLITS_MAX, Interval};
 use super::summary::{ArmSummary, ClipSummary, Metric, MetricSummary, ReportSummary};
 
@@ -284,16 +284,9 @@ fn crossing_samples(c: &Crossing) -> String {
     format!("{:.2}{}", c.samples / 1e6, if c.reached { "" } else { "*" })
 }
 
-/// Mean normalised return of the last [`FINAL_TESTS`] tests.
-fn last_tests_mean(tests: &[Test]) -> String {
-    let last = &tests[tests.len().saturating_sub(FINAL_TESTS)..];
-    if last.is_empty() {
-        return DASH.to_owned();
-    }
-    format!(
-        "{:.3}",
-        last.iter().map(|t| t.normalized_return).sum::<f64>() / last.len() as f64
-    )
+/// [`last_tests_mean`] in the report's format.
+fn last_tests_cell(tests: &[Test]) -> String {
+    last_tests_mean(tests).map_or_else(|| DASH.to_owned(), |v| format!("{v:.3}"))
 }
 
 /// For runs that test an averaged policy and the live one at the same iterations: both policies'
@@ -341,8 +334,8 @@ fn live_policy(s: &mut String, clip: &ClipSummary) {
         }
         cells.push(format!(
             "{} / {}",
-            last_tests_mean(&run.tests),
-            last_tests_mean(&run.live_tests)
+            last_tests_cell(&run.tests),
+            last_tests_cell(&run.live_tests)
         ));
         *s += &row(&cells);
     }

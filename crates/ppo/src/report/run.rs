@@ -279,15 +279,18 @@ fn final_return(run_dir: &Path, tests: &[Test]) -> Result<Option<FinalReturn>, R
             },
         }));
     }
-    let k = tests.len().min(FINAL_TESTS);
-    if k == 0 {
-        return Ok(None);
-    }
-    let last = &tests[tests.len() - k..];
-    Ok(Some(FinalReturn {
-        value: last.iter().map(|t| t.normalized_return).sum::<f64>() / k as f64,
-        source: FinalSource::LastTests(k),
+    Ok(last_tests_mean(tests).map(|value| FinalReturn {
+        value,
+        source: FinalSource::LastTests(tests.len().min(FINAL_TESTS)),
     }))
+}
+
+/// Mean normalised return of the last [`FINAL_TESTS`] tests (fewer if the run has fewer); `None`
+/// without tests.
+#[must_use]
+pub fn last_tests_mean(tests: &[Test]) -> Option<f64> {
+    let last = &tests[tests.len().saturating_sub(FINAL_TESTS)..];
+    (!last.is_empty()).then(|| last.iter().map(|t| t.normalized_return).sum::<f64>() / last.len() as f64)
 }
 
 #[cfg(test)]
