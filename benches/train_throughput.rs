@@ -6,7 +6,8 @@
 //!
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
 //! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
-//! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128; a filter argument
+//! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128;
+//! `MIMIC_BENCH_HIDDEN=512,256` sets both networks' hidden layers instead of 1024-512; a filter argument
 //! runs only the case with that label, such as `walk`, or else the cases whose label holds it, such
 //! as `overlap`).
 use std::time::Instant;
@@ -26,6 +27,14 @@ fn main() -> anyhow::Result<()> {
             .and_then(|(e, s)| Some((e.parse().ok()?, s.parse().ok()?)))
             .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_ENVS={v}: expected ENVSxSTEPS, such as 16x256"))?,
         Err(_) => (defaults.num_envs, defaults.num_steps),
+    };
+    let hidden = match std::env::var("MIMIC_BENCH_HIDDEN") {
+        Ok(v) => v
+            .split(',')
+            .map(|h| h.trim().parse::<usize>().ok().filter(|&h| h > 0))
+            .collect::<Option<Vec<_>>>()
+            .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_HIDDEN={v}: expected layer widths, such as 512,256"))?,
+        Err(_) => defaults.hidden.clone(),
     };
     // `cargo bench` passes `--bench`; any other argument filters the cases by label.
     let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
@@ -49,6 +58,7 @@ fn main() -> anyhow::Result<()> {
             clip: "walk".into(),
             num_envs,
             num_steps,
+            hidden: hidden.clone(),
             overlap,
             motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
@@ -67,7 +77,7 @@ fn main() -> anyhow::Result<()> {
         let wall = start.elapsed().as_secs_f64();
         let samples = ((iters - 1) * config.batch_size()) as f64;
         println!(
-            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
+            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps, hidden {hidden:?}); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
             samples / wall,
             rayon::current_num_threads(),
             sim / samples * 4096.0,

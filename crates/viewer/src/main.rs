@@ -40,21 +40,9 @@ struct Args {
     /// screenshot).
     #[arg(long, value_name = "N")]
     measure_frames: Option<u32>,
-    /// Graphics backend: `glow` (OpenGL, default: the fastest on software renderers) or `wgpu`.
-    #[arg(long, value_enum, default_value = "glow")]
-    renderer: Backend,
     /// Window size in points, `WIDTHxHEIGHT`.
     #[arg(long, default_value = "1120x700")]
     size: String,
-}
-
-/// Graphics backends the viewer is built with.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
-enum Backend {
-    /// OpenGL through glow.
-    Glow,
-    /// wgpu (Vulkan, GL, Metal or DX12).
-    Wgpu,
 }
 
 fn parse_size(s: &str) -> anyhow::Result<[f32; 2]> {
@@ -86,10 +74,7 @@ fn main() -> anyhow::Result<()> {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size(size)
             .with_title("mimic viewer"),
-        renderer: match args.renderer {
-            Backend::Glow => eframe::Renderer::Glow,
-            Backend::Wgpu => eframe::Renderer::Wgpu,
-        },
+        renderer: eframe::Renderer::Glow,
         ..Default::default()
     };
     if args.screenshot.is_none() && args.measure_frames.is_none() {

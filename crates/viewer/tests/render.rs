@@ -1,5 +1,5 @@
-//! Headless rendering of the viewer with egui_kittest (wgpu on a software adapter: lavapipe or
-//! llvmpipe GL; no display needed).
+//! Headless rendering of the viewer with egui_kittest, rasterised on the CPU by [`raster`] (no GPU
+//! stack, no display needed).
 
 use std::path::PathBuf;
 
@@ -7,6 +7,8 @@ use egui_kittest::Harness;
 use glam::Vec3;
 use viewer::scene::{CharacterMeshes, screen_bounds};
 use viewer::{Mode, ViewerApp, ViewerOptions};
+
+mod raster;
 
 const SIZE: egui::Vec2 = egui::vec2(960.0, 640.0);
 
@@ -16,10 +18,10 @@ fn render(name: &str, app: ViewerApp) -> (image::RgbaImage, Harness<'static, Vie
         .with_size(SIZE)
         .with_pixels_per_point(1.0)
         .with_accessibility_check(false)
-        .wgpu()
+        .renderer(raster::SoftwareRenderer::default())
         .build_ui_state(|ui, app: &mut ViewerApp| app.show(ui), app);
     harness.run_steps(4);
-    let image = harness.render().expect("render with a wgpu software adapter");
+    let image = harness.render().expect("render on the CPU");
     // `VIEWER_TEST_IMAGES=DIR` keeps the rendered frames for a look.
     if let Some(dir) = std::env::var_os("VIEWER_TEST_IMAGES") {
         image.save(PathBuf::from(dir).join(format!("{name}.png"))).unwrap();
@@ -56,6 +58,49 @@ fn clip_app(clip: &str, t_s: f64) -> ViewerApp {
         runs_root: Some(PathBuf::from("/nonexistent")),
         ..ViewerOptions::default()
     })
+}
+
+/// The rasteriser's own invariant: two translucent triangles sharing a diagonal that runs through
+/// pixel centres cover every pixel of their square exactly once (alpha ½, not ¾ from a second
+/// blend nor 0 from neither) and nothing outside it, whichever way each triangle winds. The
+/// square's corners sit on pixel centres too, so its edges hold centres: by the top-left rule the
+/// left and top edges' pixels belong to it and the right and bottom edges' do not.
+#[test]
+fn the_cpu_rasteriser_covers_each_pixel_of_a_square_once() {
+    use egui::epaint::Vertex;
+    let (w, h) = (32, 24);
+    let half = egui::Color32::from_rgba_premultiplied(0, 0, 128, 128);
+    let vertex = |x: f32, y: f32| Vertex {
+        pos: egui::pos2(x, y),
+        uv: egui::pos2(0.0, 0.0),
+        color: half,
+    };
+    // Corners on the centres of pixels (4, 2) and (24, 22); the diagonal a–c passes through the
+    // centres of pixels (4 + k, 2 + k).
+    let (a, b, c, d) = (
+        vertex(4.5, 2.5),
+        vertex(24.5, 2.5),
+        vertex(24.5, 22.5),
+        vertex(4.5, 22.5),
+    );
+    let texture = raster::Texture::white();
+    for (first, second) in [([&a, &b, &c], [&a, &c, &d]), ([&a, &c, &b], [&c, &a, &d])] {
+        let mut target = vec![[0.0_f32; 4]; w * h];
+        let clip = [0, 0, w, h];
+        raster::draw_triangle(&mut target, w, clip, 1.0, first, &texture);
+        raster::draw_triangle(&mut target, w, clip, 1.0, second, &texture);
+        for y in 0..h {
+            for x in 0..w {
+                let alpha = target[y * w + x][3];
+                let inside = (4..24).contains(&x) && (2..22).contains(&y);
+                let expected = if inside { 128.0 / 255.0 } else { 0.0 };
+                assert!(
+                    (alpha - expected).abs() < 1e-6,
+                    "pixel ({x}, {y}): alpha {alpha}, expected {expected}"
+                );
+            }
+        }
+    }
 }
 
 #[test]
