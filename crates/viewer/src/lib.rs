@@ -15,9 +15,10 @@
 //! The window uses OpenGL through glow. On this project's 2-core VM under Xvfb with Mesa llvmpipe it
 //! runs at 64–66 frames/s at the default 1120×700 size
 //! (`xvfb-run -a viewer --clip spinkick --measure-frames 300`). A wgpu renderer managed 9–11
-//! frames/s there on lavapipe and cost a fresh build about a minute, so it was dropped
-//! (2026-12-22). Everything, the 3D scene included, is ordinary egui meshes, so the headless tests
-//! rasterise those same triangles on the CPU (`tests/raster`) and see what the window shows.
+//! frames/s there on lavapipe, and its crates were about 130 of a fresh build's 1365
+//! unit-seconds, so it was dropped (2026-12-22). Everything, the 3D scene included, is ordinary
+//! egui meshes, so the headless tests rasterise those same triangles on the CPU (`tests/raster`)
+//! and see what the window shows.
 //!
 //! Not for: simulation, rewards or learning (it calls `sim`, `reward` and `ppo`); nothing in those
 //! crates depends on this one.
