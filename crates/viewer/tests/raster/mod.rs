@@ -154,30 +154,12 @@ pub fn draw_triangle(
     };
     let edges = [(1, 2), (2, 0), (0, 1)]; // edge opposite vertex 0, 1, 2
     let ties = edges.map(|(a, b)| owns_ties(p[a], p[b]));
-    let min_x = p
-        .iter()
-        .map(|q| q[0])
-        .fold(f32::INFINITY, f32::min)
-        .floor()
-        .max(clip[0] as f32) as usize;
-    let max_x = p
-        .iter()
-        .map(|q| q[0])
-        .fold(f32::NEG_INFINITY, f32::max)
-        .ceil()
-        .min(clip[2] as f32) as usize;
-    let min_y = p
-        .iter()
-        .map(|q| q[1])
-        .fold(f32::INFINITY, f32::min)
-        .floor()
-        .max(clip[1] as f32) as usize;
-    let max_y = p
-        .iter()
-        .map(|q| q[1])
-        .fold(f32::NEG_INFINITY, f32::max)
-        .ceil()
-        .min(clip[3] as f32) as usize;
+    // Bounding box of the triangle's pixels, inside the clip rectangle.
+    let bounds = egui::Rect::from_points(&p.map(|q| egui::pos2(q[0], q[1])));
+    let min_x = bounds.min.x.floor().max(clip[0] as f32) as usize;
+    let max_x = bounds.max.x.ceil().min(clip[2] as f32) as usize;
+    let min_y = bounds.min.y.floor().max(clip[1] as f32) as usize;
+    let max_y = bounds.max.y.ceil().min(clip[3] as f32) as usize;
     let colours = v.map(|v| v.color.to_array().map(|c| f32::from(c) / 255.0));
     for y in min_y..max_y {
         for x in min_x..max_x {
@@ -192,11 +174,8 @@ pub fn draw_triangle(
             if !inside {
                 continue;
             }
-            let uv = [0, 1].map(|k| {
-                let get = |v: &Vertex| if k == 0 { v.uv.x } else { v.uv.y };
-                b[0] * get(v[0]) + b[1] * get(v[1]) + b[2] * get(v[2])
-            });
-            let texel = sample(texture, uv);
+            let uv = v[0].uv.to_vec2() * b[0] + v[1].uv.to_vec2() * b[1] + v[2].uv.to_vec2() * b[2];
+            let texel = sample(texture, [uv.x, uv.y]);
             let dst = &mut target[y * width + x];
             let mut src = [0.0_f32; 4];
             for ch in 0..4 {
