@@ -1522,6 +1522,9 @@ fn ranks_of_a_group_train_one_model_on_different_data() {
 /// Invariant: on a fresh clone a committed run has its `config.json` but no checkpoint, and the
 /// runner checks it against the experiment file before retraining: walk-avx512's file as committed
 /// plans a new run there, and with its actor learning rate changed it is an error naming the field.
+/// With its `metrics.csv` at the budget and its `evaluation.json` beside it, it is finished and never
+/// retrained (adding a seed to a committed experiment trains only that seed). Controls: the same run
+/// with its last rows cut off, or without its evaluation, is trained anew.
 #[test]
 fn a_committed_run_without_a_checkpoint_is_checked_against_its_config_json() {
     use ppo::experiment::{Experiment, ExperimentFile, RunState};
@@ -1543,6 +1546,23 @@ fn a_committed_run_without_a_checkpoint_is_checked_against_its_config_json() {
         err.contains("actor_lr: the run has 0.00003, the file gives 0.0001"),
         "{err}"
     );
+
+    // The whole committed run: finished.
+    let committed = root.join("walk/sequential/seed-1");
+    for file in ["metrics.csv", "evaluation.json"] {
+        std::fs::copy(committed.join(file), run.join(file)).unwrap();
+    }
+    assert!(matches!(state(&text), Ok(RunState::Finished)), "{:?}", state(&text));
+    // Control: without its evaluation, it is trained anew.
+    std::fs::remove_file(run.join("evaluation.json")).unwrap();
+    assert!(matches!(state(&text), Ok(RunState::New)));
+    // Control: evaluated, but its metrics.csv short of the budget (the second half of the rows
+    // gone), it is trained anew.
+    std::fs::copy(committed.join("evaluation.json"), run.join("evaluation.json")).unwrap();
+    let metrics = std::fs::read_to_string(committed.join("metrics.csv")).unwrap();
+    let lines: Vec<&str> = metrics.lines().collect();
+    std::fs::write(run.join("metrics.csv"), lines[..lines.len() / 2].join("\n") + "\n").unwrap();
+    assert!(matches!(state(&text), Ok(RunState::New)));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -33,8 +33,11 @@
 //!   experiment stopped early has as many seeds in every arm, and runs of one seed train side by side
 //!   on the same machine load (their wall times compare).
 //! - **State**: a run with a checkpoint at the budget and its `evaluation.json` is finished and
-//!   skipped; one with a checkpoint short of the budget is resumed (its `metrics.csv` cut back to the
-//!   checkpoint's iteration); one without a checkpoint (killed before its first) starts afresh. A run
+//!   skipped, and so is a committed one (no checkpoint, which git does not keep, but its
+//!   `metrics.csv` at the budget and its `evaluation.json`: adding seeds to a committed experiment
+//!   trains only the new ones); one with a checkpoint short of the budget is resumed (its
+//!   `metrics.csv` cut back to the checkpoint's iteration); one without a checkpoint and not
+//!   finished (killed before its first) starts afresh. A run
 //!   whose saved configuration differs from what the file now gives is an error naming the fields,
 //!   never silently mixed.
 //! - **Stopping**: Ctrl-C (the `stop` flag) lets every training run finish its iteration and save a
@@ -340,7 +343,8 @@ impl Experiment {
 
     /// Where `run` stands on disk, or an error if what is there belongs to another configuration.
     /// A folder with a saved `config.json` but no checkpoint (a committed run on a fresh clone) is
-    /// checked against that file, so retraining it cannot silently give another run.
+    /// checked against that file, so retraining it cannot silently give another run; with its
+    /// `metrics.csv` at the budget and its `evaluation.json` it is finished, and never retrained.
     pub fn state(run: &PlannedRun) -> anyhow::Result<RunState> {
         let ckpt = run.dir.join(CHECKPOINT);
         let saved_json = run.dir.join("config.json");
@@ -418,10 +422,19 @@ impl Experiment {
             }
             return Ok(RunState::Recorded);
         }
+        let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
         let Some(header) = header else {
+            // No checkpoint (they are not committed): a run whose `metrics.csv` reached this file's
+            // budget and that was evaluated is a committed result, finished, not a run to train
+            // again over its own files. (`--out DIR` trains every run anew elsewhere.)
+            if evaluated && run.dir.join("metrics.csv").is_file() {
+                let logged = crate::report::run_summary(&run.dir, run.config.samples)?;
+                if logged.reached_budget {
+                    return Ok(RunState::Finished);
+                }
+            }
             return Ok(RunState::New);
         };
-        let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
         Ok(if header.samples >= run.config.samples && evaluated {
             RunState::Finished
         } else {
