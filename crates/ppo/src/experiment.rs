@@ -37,9 +37,8 @@
 //!   `metrics.csv` at the budget and its `evaluation.json`: adding seeds to a committed experiment
 //!   trains only the new ones); one with a checkpoint short of the budget is resumed (its
 //!   `metrics.csv` cut back to the checkpoint's iteration); one without a checkpoint and not
-//!   finished (killed before its first) starts afresh. A run
-//!   whose saved configuration differs from what the file now gives is an error naming the fields,
-//!   never silently mixed.
+//!   finished (killed before its first) starts afresh. A run whose saved configuration differs from
+//!   what the file now gives is an error naming the fields, never silently mixed.
 //! - **Stopping**: Ctrl-C (the `stop` flag) lets every training run finish its iteration and save a
 //!   checkpoint; a killed process loses at most the iterations since each run's last checkpoint.
 //!   Running the same command again carries on.
@@ -397,6 +396,7 @@ impl Experiment {
                 differing.join("; ")
             );
         }
+        let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
         if run.recorded_in.is_some() {
             if saved.samples != run.config.samples {
                 bail!(
@@ -409,7 +409,6 @@ impl Experiment {
             }
             // What the report will read: metrics.csv's last row (rows past a resume superseded).
             let logged = crate::report::run_summary(&run.dir, run.config.samples)?;
-            let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
             if !logged.reached_budget || !evaluated {
                 bail!(
                     "{}: trained {} of its {} samples{}: finish it in the experiment it belongs to (or it is \
@@ -422,7 +421,6 @@ impl Experiment {
             }
             return Ok(RunState::Recorded);
         }
-        let evaluated = run.config.final_episodes == 0 || run.dir.join(EVALUATION).exists();
         let Some(header) = header else {
             // No checkpoint (they are not committed): a run whose `metrics.csv` reached this file's
             // budget and that was evaluated is a committed result, finished, not a run to train

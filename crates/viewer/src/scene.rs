@@ -5,9 +5,9 @@
 //! well under a millisecond, and the result is an ordinary `egui::Mesh`, so it looks the same in the
 //! OpenGL window, under Xvfb and in the headless tests' CPU rendering (no GPU shader or paint
 //! callback to keep in step with egui's renderer). Shading is per vertex (Lambert key light +
-//! camera fill + hemisphere ambient), interpolated by egui across each triangle; back faces are culled. The sort is per
-//! triangle by eye distance, which is exact for separate convex shapes and shows small seams only
-//! where two shapes interpenetrate at a joint.
+//! camera fill + hemisphere ambient), interpolated by egui across each triangle; back faces are
+//! culled. The sort is per triangle by eye distance, which is exact for separate convex shapes and
+//! shows small seams only where two shapes interpenetrate at a joint.
 
 use egui::{Color32, Pos2, Rgba};
 use glam::{Quat, Vec3};
