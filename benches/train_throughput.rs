@@ -7,7 +7,8 @@
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
 //! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
 //! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128;
-//! `MIMIC_BENCH_HIDDEN=512,256` sets both networks' hidden layers instead of 1024-512; a filter argument
+//! `MIMIC_BENCH_HIDDEN=512,256` sets both networks' hidden layers instead of 1024-512, and
+//! `MIMIC_BENCH_CRITIC_HIDDEN=512,256` the critic's alone (after `MIMIC_BENCH_HIDDEN`); a filter argument
 //! runs only the case with that label, such as `walk`, or else the cases whose label holds it, such
 //! as `overlap`).
 use std::time::Instant;
@@ -28,14 +29,19 @@ fn main() -> anyhow::Result<()> {
             .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_ENVS={v}: expected ENVSxSTEPS, such as 16x256"))?,
         Err(_) => (defaults.num_envs, defaults.num_steps),
     };
-    let hidden = match std::env::var("MIMIC_BENCH_HIDDEN") {
-        Ok(v) => v
-            .split(',')
-            .map(|h| h.trim().parse::<usize>().ok().filter(|&h| h > 0))
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(|| anyhow::anyhow!("MIMIC_BENCH_HIDDEN={v}: expected layer widths, such as 512,256"))?,
-        Err(_) => defaults.hidden.clone(),
+    let layers = |name: &str| -> anyhow::Result<Option<Vec<usize>>> {
+        match std::env::var(name) {
+            Ok(v) => Ok(Some(
+                v.split(',')
+                    .map(|h| h.trim().parse::<usize>().ok().filter(|&h| h > 0))
+                    .collect::<Option<Vec<_>>>()
+                    .ok_or_else(|| anyhow::anyhow!("{name}={v}: expected layer widths, such as 512,256"))?,
+            )),
+            Err(_) => Ok(None),
+        }
     };
+    let hidden = layers("MIMIC_BENCH_HIDDEN")?.unwrap_or_else(|| defaults.hidden.clone());
+    let critic_hidden = layers("MIMIC_BENCH_CRITIC_HIDDEN")?.or_else(|| defaults.critic_hidden.clone());
     // `cargo bench` passes `--bench`; any other argument filters the cases by label.
     let filter = std::env::args().skip(1).find(|a| !a.starts_with("--"));
     let cases = [
@@ -59,6 +65,7 @@ fn main() -> anyhow::Result<()> {
             num_envs,
             num_steps,
             hidden: hidden.clone(),
+            critic_hidden: critic_hidden.clone(),
             overlap,
             motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
@@ -77,9 +84,10 @@ fn main() -> anyhow::Result<()> {
         let wall = start.elapsed().as_secs_f64();
         let samples = ((iters - 1) * config.batch_size()) as f64;
         println!(
-            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps, hidden {hidden:?}); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
+            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps, hidden {hidden:?}, critic {:?}); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
             samples / wall,
             rayon::current_num_threads(),
+            config.critic_layers(),
             sim / samples * 4096.0,
             inf / samples * 4096.0,
             learn / samples * 4096.0

@@ -1750,3 +1750,58 @@ fn the_concurrent_update_is_the_interleaved_update_to_the_bit() {
         "another minibatch order gave the same networks"
     );
 }
+
+#[test]
+fn a_critic_of_its_own_size_is_built_saved_and_refused_by_a_run_with_another() {
+    let dir = std::env::temp_dir().join(format!("mimic-critic-hidden-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ckpt = dir.join("checkpoint.mimic");
+    let narrow = PpoConfig {
+        critic_hidden: Some(vec![16]),
+        ..small()
+    };
+    let mut own = ppo::train::Trainer::new(narrow.clone(), PointEnv::new(4, 9));
+    let same = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    let d_obs = own.envs.observation_len();
+    // One hidden layer of 16: weights and biases of [d_obs → 16 → 1].
+    assert_eq!(values(&own.critic).len(), d_obs * 16 + 16 + 16 + 1);
+    // Control: without the field the critic has the actor's [64, 64].
+    assert_eq!(values(&same.critic).len(), d_obs * 64 + 64 + 64 * 64 + 64 + 64 + 1);
+    // The actor is drawn before the critic, so its initial parameters do not change.
+    assert_eq!(values(&own.actor), values(&same.actor));
+
+    for _ in 0..2 {
+        own.iteration().unwrap();
+    }
+    ppo::checkpoint::save(&own, &ckpt).unwrap();
+    let mut resumed = ppo::train::Trainer::new(narrow.clone(), PointEnv::new(4, 9));
+    ppo::checkpoint::restore(&mut resumed, &ckpt).unwrap();
+    own.iteration().unwrap();
+    resumed.iteration().unwrap();
+    assert_eq!(
+        params(&own),
+        params(&resumed),
+        "a resumed narrow critic trains on the same"
+    );
+
+    // A run whose critic has the actor's layers refuses the checkpoint and says why.
+    let mut wide = ppo::train::Trainer::new(small(), PointEnv::new(4, 9));
+    let err = ppo::checkpoint::restore(&mut wide, &ckpt).unwrap_err().to_string();
+    assert!(
+        err.contains("critic hidden layers [16], this run has [64, 64]"),
+        "{err}"
+    );
+
+    // A saved configuration without the field (every run before it) keeps the actor's layers.
+    let mut saved = serde_json::to_value(small()).unwrap();
+    saved.as_object_mut().unwrap().remove("critic_hidden");
+    let read = PpoConfig::from_saved_json(&saved.to_string()).unwrap();
+    assert_eq!(read.critic_layers(), [64, 64]);
+    // An empty list is an error that names the field.
+    let empty = PpoConfig {
+        critic_hidden: Some(vec![]),
+        ..small()
+    };
+    assert!(empty.validate().unwrap_err().starts_with("critic_hidden: expected"));
+    std::fs::remove_dir_all(&dir).ok();
+}

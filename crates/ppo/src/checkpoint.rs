@@ -397,6 +397,16 @@ fn restore_as<E: VecEnvironment>(
             ),
         });
     }
+    if header.config.critic_layers() != trainer.config.critic_layers() {
+        return Err(CheckpointError::Mismatch {
+            path: path.to_owned(),
+            reason: format!(
+                "critic hidden layers {:?}, this run has {:?}",
+                header.config.critic_layers(),
+                trainer.config.critic_layers()
+            ),
+        });
+    }
     let bad = |what: &str, e: String| corrupt(path, format!("{what}: {e}"));
     // Burn's decoders panic on some malformed records (found by `tests/fuzz.rs`), so they run
     // under `catch_unwind`; nothing in the trainer changes until every part has decoded.

@@ -78,6 +78,10 @@ pub struct Cli {
     /// Hidden layer sizes, comma separated (default 1024,512).
     #[arg(long, value_delimiter = ',')]
     pub hidden: Option<Vec<usize>>,
+    /// The critic's hidden layer sizes, comma separated, where they differ from the actor's
+    /// (`critic_hidden` in a config file; default: the same as `--hidden`).
+    #[arg(long, value_delimiter = ',')]
+    pub critic_hidden: Option<Vec<usize>>,
     /// Reward preset.
     #[arg(long, value_enum)]
     pub reward_preset: Option<PresetArg>,
@@ -225,6 +229,9 @@ impl Cli {
             minibatch_size,
             test_every
         );
+        if let Some(layers) = &self.critic_hidden {
+            c.critic_hidden = Some(layers.clone());
+        }
         if let Some(p) = self.reward_preset {
             c.reward_preset = match p {
                 PresetArg::Code => "code".into(),
@@ -270,6 +277,7 @@ impl Cli {
             ("--overlap", self.overlap.is_some()),
             ("--flush-subnormals", self.flush_subnormals.is_some()),
             ("--hidden", self.hidden.is_some()),
+            ("--critic-hidden", self.critic_hidden.is_some()),
             ("--policy-average", self.policy_average.is_some()),
             ("--reward-preset", self.reward_preset.is_some()),
             ("--motion", self.motion),

@@ -65,8 +65,13 @@ pub struct PpoConfig {
     /// results smaller than 1.2e-38 (walk seed 1 trained bit for bit the same run), but they may
     /// change a run's bits, so runs saved before the field existed read it as `false`.
     pub flush_subnormals: bool,
-    /// Hidden layer sizes of both networks. DeepMimic: [1024, 512].
+    /// Hidden layer sizes of the actor, and of the critic unless `critic_hidden` is set.
+    /// DeepMimic: [1024, 512] for both.
     pub hidden: Vec<usize>,
+    /// Hidden layer sizes of the critic (the value network), where they differ from the actor's;
+    /// `None` (the default, and what every run saved before the field had): the same as `hidden`.
+    /// The critic costs as much as the actor in each update, and the rollouts do not run it.
+    pub critic_hidden: Option<Vec<usize>>,
     /// Discount γ. DeepMimic: 0.95.
     pub gamma: f32,
     /// GAE λ. DeepMimic (TD(λ)): 0.95.
@@ -159,6 +164,7 @@ impl Default for PpoConfig {
             behaviour_ratio_clip: 1.0,
             flush_subnormals: true,
             hidden: vec![1024, 512],
+            critic_hidden: None,
             gamma: 0.95,
             gae_lambda: 0.95,
             clip_coef: 0.2,
@@ -268,6 +274,12 @@ fn motion_bool_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<reward
 }
 
 impl PpoConfig {
+    /// The critic's hidden layer sizes: `critic_hidden`, or the actor's `hidden` where it is unset.
+    #[must_use]
+    pub fn critic_layers(&self) -> &[usize] {
+        self.critic_hidden.as_deref().unwrap_or(&self.hidden)
+    }
+
     /// Samples per iteration (`num_envs × num_steps`).
     #[must_use]
     pub fn batch_size(&self) -> usize {
@@ -299,6 +311,14 @@ impl PpoConfig {
             "one or more positive layer sizes",
             format!("{:?}", self.hidden),
         )?;
+        if let Some(layers) = &self.critic_hidden {
+            check(
+                "critic_hidden",
+                !layers.is_empty() && layers.iter().all(|&h| h > 0),
+                "one or more positive layer sizes (or no entry: the actor's)",
+                format!("{layers:?}"),
+            )?;
+        }
         let f = |x: f32| f64::from(x);
         let unit_open = |x: f64| x.is_finite() && (0.0..1.0).contains(&x);
         let pos_f = |x: f64| x.is_finite() && x > 0.0;

@@ -196,7 +196,7 @@ impl<E: VecEnvironment> Trainer<E> {
             &device,
             &mut init_rng,
         );
-        let critic = critic(d_obs, &config.hidden, &device, &mut init_rng);
+        let critic = critic(d_obs, config.critic_layers(), &device, &mut init_rng);
         let normalizer = Normalizer::new(d_obs, config.normalizer_samples, envs.fixed_normalization());
         let own_seed = rank_seed(config.seed, comm.rank());
         let mut rng = ChaCha8Rng::seed_from_u64(own_seed);

@@ -194,8 +194,12 @@ pub fn draw_triangle(
 fn sample(t: &Texture, uv: [f32; 2]) -> [f32; 4] {
     let [w, h] = t.size;
     let texel = |x: isize, y: isize| {
-        let x = x.clamp(0, w as isize - 1) as usize;
-        let y = y.clamp(0, h as isize - 1) as usize;
+        // Not `x.clamp(0, w as isize - 1) as usize`: with that clamp inlined into the pixel loop,
+        // rustc 1.95 at `-C target-cpu=native` on an AVX-512 Xeon (Ice Lake, 2026-12-22) built a
+        // loop whose fragments came out at 0.44× their colour and alpha (the viewer's three
+        // render tests failed; the same code was right with `sample` not inlined, and on AVX2).
+        let x = (x.max(0) as usize).min(w - 1);
+        let y = (y.max(0) as usize).min(h - 1);
         t.pixels[y * w + x].to_array().map(|c| f32::from(c) / 255.0)
     };
     let (fx, fy) = (uv[0] * w as f32 - 0.5, uv[1] * h as f32 - 0.5);
