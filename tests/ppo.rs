@@ -1751,6 +1751,10 @@ fn the_concurrent_update_is_the_interleaved_update_to_the_bit() {
     );
 }
 
+/// Invariant: `critic_hidden` sizes the value network alone (the actor and its initial parameters
+/// unchanged), a run with it resumes exactly, a run whose critic differs refuses its checkpoint
+/// naming both, a configuration saved before the field existed keeps the actor's layers, and an
+/// empty list is an error naming the field.
 #[test]
 fn a_critic_of_its_own_size_is_built_saved_and_refused_by_a_run_with_another() {
     let dir = std::env::temp_dir().join(format!("mimic-critic-hidden-{}", std::process::id()));

@@ -305,16 +305,17 @@ impl PpoConfig {
             self.minibatch_size,
         )?;
         check("update_epochs", self.update_epochs > 0, positive, self.update_epochs)?;
+        let layer_sizes = |layers: &[usize]| !layers.is_empty() && layers.iter().all(|&h| h > 0);
         check(
             "hidden",
-            !self.hidden.is_empty() && self.hidden.iter().all(|&h| h > 0),
+            layer_sizes(&self.hidden),
             "one or more positive layer sizes",
             format!("{:?}", self.hidden),
         )?;
         if let Some(layers) = &self.critic_hidden {
             check(
                 "critic_hidden",
-                !layers.is_empty() && layers.iter().all(|&h| h > 0),
+                layer_sizes(layers),
                 "one or more positive layer sizes (or no entry: the actor's)",
                 format!("{layers:?}"),
             )?;
