@@ -1809,3 +1809,40 @@ fn a_critic_of_its_own_size_is_built_saved_and_refused_by_a_run_with_another() {
     assert!(empty.validate().unwrap_err().starts_with("critic_hidden: expected"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Invariant: an arm name with a dot written unquoted (`[arms.action-std-0.03]`, which TOML reads as
+/// arm `action-std-0` holding a table `03`) is refused with a message that says to quote it, not
+/// with serde's bare "unknown field". Controls: the quoted name resolves, and so does an arm that
+/// sets a table setting key by key (`[arms.x.motion]`, `[arms.x.sim]`).
+#[test]
+fn an_unquoted_arm_name_with_a_dot_is_refused_with_the_quoting_it_needs() {
+    use ppo::experiment::{Experiment, ExperimentFile};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/experiments/walk-action-std-low");
+    let text = std::fs::read_to_string(dir.join("experiment.toml")).unwrap();
+    let quoted = "[arms.\"action-std-0.03\"]";
+    assert!(text.contains(quoted));
+    let plan = |text: &str| Experiment::resolve(toml::from_str::<ExperimentFile>(text).unwrap(), &dir);
+    let exp = plan(&text).unwrap();
+    assert!(
+        exp.spec.arms.iter().any(|a| a == "action-std-0.03"),
+        "{:?}",
+        exp.spec.arms
+    );
+
+    let err = plan(&text.replace(quoted, "[arms.action-std-0.03]"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("arms.action-std-0.03: a table") && err.contains("[arms.\"action-std-0.03\"]"),
+        "{err}"
+    );
+
+    let tables = text.replace(
+        quoted,
+        "[arms.\"action-std-0.03\".motion]\nweight = 0.1\n[arms.\"action-std-0.03\".sim]\n[arms.\"action-std-0.03\"]",
+    );
+    let exp = plan(&tables).unwrap();
+    let run = exp.runs.iter().find(|r| r.arm == "action-std-0.03").unwrap();
+    assert_eq!(run.config.motion.weight, 0.1);
+    assert_eq!(run.config.action_std, 0.03);
+}

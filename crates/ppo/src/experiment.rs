@@ -28,7 +28,8 @@
 //! - **Configuration**: each run's config is the defaults, then `[base]`, then its arm (tables merge
 //!   key by key: `[arms.x.motion] weight = 0.1` changes one field of the motion term), then its
 //!   clip, seed, budget and threads, which the experiment alone sets. Unknown fields are errors that
-//!   name the arm.
+//!   name the arm. An arm name with a dot is quoted (`[arms."action-std-0.03"]`): unquoted, TOML
+//!   reads it as an arm `action-std-0` holding a table `03`, which is refused with that advice.
 //! - **Order**: runs are queued seed by seed (every clip and arm of seed 1, then of seed 2, …), so an
 //!   experiment stopped early has as many seeds in every arm, and runs of one seed train side by side
 //!   on the same machine load (their wall times compare).
@@ -223,8 +224,23 @@ impl Experiment {
             }
         }
         let mut arm_names: Vec<String> = file.arms.keys().cloned().collect();
+        // The settings that are tables themselves (`motion`, `sim`, `optimizer`): any other table
+        // in an arm is a name TOML split at a dot (`[arms.std-0.1]` is arm `std-0` with a table `1`).
+        let table_fields: Vec<String> = toml::Table::try_from(PpoConfig::default())
+            .map(|t| t.into_iter().filter(|(_, v)| v.is_table()).map(|(k, _)| k).collect())
+            .unwrap_or_default();
         for arm in &arm_names {
             safe_name("arm", arm)?;
+            if let Some(toml::Value::Table(overrides)) = file.arms.get(arm) {
+                for (key, value) in overrides {
+                    if value.is_table() && !table_fields.contains(key) {
+                        bail!(
+                            "arms.{arm}.{key}: a table, and no setting named {key:?} is one; an arm whose \
+                             name has a dot must be quoted, as in [arms.\"{arm}.{key}\"]"
+                        );
+                    }
+                }
+            }
         }
         arm_names.sort();
         let baseline = match &file.baseline {
