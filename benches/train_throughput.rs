@@ -8,7 +8,9 @@
 //! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
 //! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128;
 //! `MIMIC_BENCH_HIDDEN=512,256` sets both networks' hidden layers instead of 1024-512, and
-//! `MIMIC_BENCH_CRITIC_HIDDEN=512,256` the critic's alone (after `MIMIC_BENCH_HIDDEN`); a filter argument
+//! `MIMIC_BENCH_CRITIC_HIDDEN=512,256` the critic's alone (after `MIMIC_BENCH_HIDDEN`);
+//! `MIMIC_BENCH_MINIBATCH=512` and `MIMIC_BENCH_EPOCHS=2` the update's minibatch size (samples) and
+//! epochs instead of 256 and 1; a filter argument
 //! runs only the case with that label, such as `walk`, or else the cases whose label holds it, such
 //! as `overlap`).
 use std::time::Instant;
@@ -40,6 +42,19 @@ fn main() -> anyhow::Result<()> {
             Err(_) => Ok(None),
         }
     };
+    let count = |name: &str, default: usize| -> anyhow::Result<usize> {
+        match std::env::var(name) {
+            Ok(v) => v
+                .trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| anyhow::anyhow!("{name}={v}: expected a positive whole number")),
+            Err(_) => Ok(default),
+        }
+    };
+    let minibatch_size = count("MIMIC_BENCH_MINIBATCH", defaults.minibatch_size)?;
+    let update_epochs = count("MIMIC_BENCH_EPOCHS", defaults.update_epochs)?;
     let hidden = layers("MIMIC_BENCH_HIDDEN")?.unwrap_or_else(|| defaults.hidden.clone());
     let critic_hidden = layers("MIMIC_BENCH_CRITIC_HIDDEN")?.or_else(|| defaults.critic_hidden.clone());
     // `cargo bench` passes `--bench`; any other argument filters the cases by label.
@@ -66,11 +81,14 @@ fn main() -> anyhow::Result<()> {
             num_steps,
             hidden: hidden.clone(),
             critic_hidden: critic_hidden.clone(),
+            minibatch_size,
+            update_epochs,
             overlap,
             motion: mimic::reward::MotionEncodingConfig::default().with_enabled(motion),
             test_every: 0,
             ..defaults.clone()
         };
+        config.validate().map_err(anyhow::Error::msg)?;
         let (mut trainer, _, _) = build_trainer(&config)?;
         trainer.iteration()?; // warm-up
         let (mut sim, mut inf, mut learn) = (0.0, 0.0, 0.0);
@@ -84,7 +102,7 @@ fn main() -> anyhow::Result<()> {
         let wall = start.elapsed().as_secs_f64();
         let samples = ((iters - 1) * config.batch_size()) as f64;
         println!(
-            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps, hidden {hidden:?}, critic {:?}); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
+            "train_throughput/{label}: {:.0} samples/s end to end ({} threads, {num_envs} environments × {num_steps} steps, hidden {hidden:?}, critic {:?}, {update_epochs} epoch(s) of {minibatch_size}-sample minibatches); per 4096 samples: simulation {:.3} s, inference {:.3} s, learning {:.3} s",
             samples / wall,
             rayon::current_num_threads(),
             config.critic_layers(),
