@@ -5,7 +5,7 @@
 //! so the split's sum exceeds the wall time).
 //!
 //! `cargo bench --bench train_throughput` (prints figures; `MIMIC_BENCH_ITERS` sets the iterations,
-//! default 6, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
+//! default 6 and at least 2, the first is a warm-up; `MIMIC_BENCH_ENVS=16x256` collects each rollout as 16
 //! environments × 256 steps, the default until 2026-12-16, instead of 16 × 128;
 //! `MIMIC_BENCH_HIDDEN=512,256` sets both networks' hidden layers instead of 1024-512, and
 //! `MIMIC_BENCH_CRITIC_HIDDEN=512,256` the critic's alone (after `MIMIC_BENCH_HIDDEN`);
@@ -19,10 +19,19 @@ use mimic::ppo::PpoConfig;
 use mimic::ppo::run::build_trainer;
 
 fn main() -> anyhow::Result<()> {
-    let iters: usize = std::env::var("MIMIC_BENCH_ITERS")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(6);
+    // A count from the environment, or its default; anything but a positive whole number is an error.
+    let count = |name: &str, default: usize| -> anyhow::Result<usize> {
+        match std::env::var(name) {
+            Ok(v) => v
+                .trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0)
+                .ok_or_else(|| anyhow::anyhow!("{name}={v}: expected a positive whole number")),
+            Err(_) => Ok(default),
+        }
+    };
+    let iters = count("MIMIC_BENCH_ITERS", 6)?.max(2); // the first is a warm-up
     let defaults = PpoConfig::default();
     let (num_envs, num_steps) = match std::env::var("MIMIC_BENCH_ENVS") {
         Ok(v) => v
@@ -40,17 +49,6 @@ fn main() -> anyhow::Result<()> {
                     .ok_or_else(|| anyhow::anyhow!("{name}={v}: expected layer widths, such as 512,256"))?,
             )),
             Err(_) => Ok(None),
-        }
-    };
-    let count = |name: &str, default: usize| -> anyhow::Result<usize> {
-        match std::env::var(name) {
-            Ok(v) => v
-                .trim()
-                .parse::<usize>()
-                .ok()
-                .filter(|&n| n > 0)
-                .ok_or_else(|| anyhow::anyhow!("{name}={v}: expected a positive whole number")),
-            Err(_) => Ok(default),
         }
     };
     let minibatch_size = count("MIMIC_BENCH_MINIBATCH", defaults.minibatch_size)?;

@@ -227,8 +227,10 @@ impl Experiment {
         // The settings that are tables themselves (`motion`, `sim`, `optimizer`): any other table
         // in an arm is a name TOML split at a dot (`[arms.std-0.1]` is arm `std-0` with a table `1`).
         let table_fields: Vec<String> = toml::Table::try_from(PpoConfig::default())
-            .map(|t| t.into_iter().filter(|(_, v)| v.is_table()).map(|(k, _)| k).collect())
-            .unwrap_or_default();
+            .context("the default configuration as TOML")?
+            .into_iter()
+            .filter_map(|(k, v)| v.is_table().then_some(k))
+            .collect();
         for arm in &arm_names {
             safe_name("arm", arm)?;
             if let Some(toml::Value::Table(overrides)) = file.arms.get(arm) {
