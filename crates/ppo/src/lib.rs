@@ -8,11 +8,13 @@
 //! - [`update`]: clipped surrogate, value and bound losses, global gradient-norm clipping.
 //! - [`normalizer`]: running observation statistics, frozen after a budget, phase kept fixed.
 //! - [`rollout`]: collecting a rollout under a frozen policy; [`learn`]: the PPO update on one.
-//! - [`collective`]: data-parallel training over N ranks (threads in tests, MPI with the `mpi`
-//!   feature): averaged gradients, shared advantage and observation statistics; [`ranks`]: each
+//! - [`collective`]: data-parallel training over N ranks (threads in tests, MPI in the `ppo-mpi`
+//!   crate): averaged gradients, shared advantage and observation statistics; [`ranks`]: each
 //!   rank's figures (`ranks.csv`).
 //! - [`train`]: the loop, sequential or overlapped; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
+//! - [`app`]: the `ppo` command itself (parse, dispatch, stop on Ctrl-C), which the `ppo` and
+//!   `ppo-mpi` programs share.
 //!
 //! # Backend
 //! Burn 0.22 with the pure-Rust `flex` CPU backend (no system libraries; `ndarray` would double the
@@ -33,6 +35,7 @@
 //! Not for: simulation (that is `sim`) or drawing characters (`viewer`).
 #![deny(missing_docs)]
 
+pub mod app;
 pub mod checkpoint;
 pub mod cli;
 pub mod collective;

@@ -1,6 +1,7 @@
 //! Data-parallel training across processes: the few collective operations PPO needs
 //! ([`Collective`]), the single-process case ([`Single`]), an in-process one for tests
-//! ([`threads::ThreadGroup`]) and, with the `mpi` feature, MPI (`mpi::MpiWorld`).
+//! ([`threads::ThreadGroup`]); MPI's is `ppo_mpi::MpiWorld`, in a crate of its own (`crates/ppo-mpi`)
+//! so that this one builds and tests without an MPI library.
 //!
 //! A data-parallel run has N ranks. Each steps its own environments (seeds from [`rank_seed`]) and
 //! learns on its own rollout, but every gradient step averages both networks' gradients over the
@@ -25,8 +26,6 @@ use burn::tensor::{Tensor, TensorData};
 
 use crate::update::trainable_params;
 
-#[cfg(feature = "mpi")]
-pub mod mpi;
 pub mod threads;
 
 /// Time and volume spent in collective operations (this rank's view: the time includes waiting for

@@ -4,7 +4,7 @@
 //! iteration; and from those a model of the throughput at 8, 64 and 512 ranks on 10 Gb/s and
 //! 100 Gb/s networks (written up in `docs/scale-out.md`).
 //!
-//! `cargo bench -p ppo --features mpi --bench mpi_scaling` (about 4 minutes on 2 cores);
+//! `cargo bench -p ppo-mpi --features mpi --bench mpi_scaling` (about 4 minutes on 2 cores);
 //! `MIMIC_SCALING_ITERATIONS` sets the iterations per configuration (default 24, the first 3 not
 //! timed).
 //!
@@ -112,11 +112,11 @@ fn train(
         out.to_str().unwrap(),
     ];
     let mut c = if ranks == 1 {
-        Command::new(env!("CARGO_BIN_EXE_ppo"))
+        Command::new(env!("CARGO_BIN_EXE_ppo-mpi"))
     } else {
         let mut c = Command::new("mpirun");
         c.args(["--allow-run-as-root", "--oversubscribe", "-n", &ranks.to_string()])
-            .arg(env!("CARGO_BIN_EXE_ppo"));
+            .arg(env!("CARGO_BIN_EXE_ppo-mpi"));
         c
     };
     eprintln!("  {name}: {ranks} rank(s) × {threads} thread(s), {iterations} iterations …");

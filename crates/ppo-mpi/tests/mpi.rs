@@ -13,14 +13,14 @@
 //!   checkpoint is only resumed with the number of ranks that wrote it;
 //! - SIGUSR1 to `mpirun` stops every rank after the same iteration, with a checkpoint.
 //!
+//! `ppo-mpi` started without a launcher (one process, as `ppo`) is the single-process run here.
 //! Needs `--features mpi` and Open MPI's `mpirun` (`.ci/run` installs both):
-//! `cargo test --release -p ppo --features mpi --test mpi`.
+//! `cargo test --release -p ppo-mpi --features mpi --test mpi`.
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-mod common;
-use common::{deterministic_columns, temp_dir};
+use ppo::metrics::MetricsTable;
 
 const CONFIG: &str = r#"
 clip = "walk"
@@ -41,10 +41,25 @@ normalizer_samples = 100000
 /// Samples per iteration of a 2-rank run of [`CONFIG`] (4 environments × 32 steps × 2 ranks).
 const PER_ITERATION: u64 = 256;
 
+/// A fresh, empty directory under the system's temporary folder, unique to this process.
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("mimic-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `ppo-mpi` with `args`, started without an MPI launcher: one process, as `ppo`.
+fn alone(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ppo-mpi"));
+    c.args(args);
+    c
+}
+
 fn mpirun(n: usize, args: &[&str]) -> Command {
     let mut c = Command::new("mpirun");
     c.args(["--allow-run-as-root", "--oversubscribe", "-n", &n.to_string()])
-        .arg(env!("CARGO_BIN_EXE_ppo"))
+        .arg(env!("CARGO_BIN_EXE_ppo-mpi"))
         .args(args);
     c
 }
@@ -76,7 +91,7 @@ fn train(dir: &Path, name: &str, ranks: usize, samples: u64) -> std::path::PathB
         out.to_str().unwrap(),
     ];
     if ranks == 0 {
-        run(common::ppo(&args));
+        run(alone(&args));
     } else {
         run(mpirun(ranks, &args));
     }
@@ -87,11 +102,17 @@ fn header(run: &Path) -> ppo::checkpoint::Header {
     ppo::checkpoint::read(&run.join("checkpoint.mimic")).unwrap().0
 }
 
+/// The rows of `metrics.csv` as bits, without the columns that measure time (they differ between
+/// any two processes).
 fn metric_bits(run: &Path) -> Vec<Vec<u64>> {
-    deterministic_columns(&run.join("metrics.csv"))
-        .1
+    let t = MetricsTable::read(&run.join("metrics.csv")).unwrap();
+    let timing = ["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
+    let keep: Vec<usize> = (0..t.columns.len())
+        .filter(|&i| !timing.contains(&t.columns[i].as_str()))
+        .collect();
+    t.rows
         .iter()
-        .map(|r| r.iter().map(|x| x.to_bits()).collect())
+        .map(|r| keep.iter().map(|&i| r[i].to_bits()).collect())
         .collect()
 }
 
@@ -165,7 +186,7 @@ fn two_ranks_train_one_model_on_different_data_and_repeat_and_resume_exactly() {
     assert_eq!(rank_returns(&c).len(), 8, "ranks.csv continues without duplicates");
 
     // Resuming with another N is refused with the N that wrote it.
-    let alone = common::ppo(&["--resume", c.to_str().unwrap(), "--samples", "4096"])
+    let alone = alone(&["--resume", c.to_str().unwrap(), "--samples", "4096"])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&alone.stderr);
@@ -198,7 +219,7 @@ fn one_rank_under_mpi_is_the_single_process_run_and_two_ranks_are_not() {
     assert_eq!((h.iteration, header(&plain2).iteration), (2, 2));
     assert_ne!(h.ranks.unwrap()[0].state_digest, format!("{:016x}", digest(&plain2)));
     // The trained policy of a 2-rank run is evaluated by one process (rank 0's state).
-    let eval = run(common::ppo(&["--eval", two.to_str().unwrap(), "--episodes", "2"]));
+    let eval = run(alone(&["--eval", two.to_str().unwrap(), "--episodes", "2"]));
     let e: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
     assert_eq!(e["episodes"], 2, "{e}");
 }
@@ -306,7 +327,7 @@ fn a_rank_that_dies_or_fails_ends_the_job_with_a_message() {
         mixed.args([
             "-n",
             "1",
-            env!("CARGO_BIN_EXE_ppo"),
+            env!("CARGO_BIN_EXE_ppo-mpi"),
             "--config",
             config.to_str().unwrap(),
         ]);

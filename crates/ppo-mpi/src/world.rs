@@ -1,8 +1,8 @@
-//! [`MpiWorld`]: [`Collective`] over MPI's world communicator (rsmpi), for `mpirun -n N ppo …`.
+//! [`MpiWorld`]: [`Collective`] over MPI's world communicator (rsmpi), for `mpirun -n N ppo-mpi …`.
 //!
 //! MPI is initialised with `MPI_THREAD_SERIALIZED`, and every call is made under one lock, so the
 //! trainer may call it from whichever thread runs the update. A process started without a launcher
-//! (no `mpirun`, `srun` or PMI environment, [`super::launched_by_mpi`]) does not initialise MPI
+//! (no `mpirun`, `srun` or PMI environment, [`ppo::collective::launched_by_mpi`]) does not initialise MPI
 //! and trains alone.
 
 use std::sync::Mutex;
@@ -13,7 +13,7 @@ use mpi::environment::Universe;
 use mpi::topology::SimpleCommunicator;
 use mpi::traits::{Communicator, CommunicatorCollectives};
 
-use super::{Collective, Traffic};
+use ppo::collective::{Collective, Traffic};
 
 /// Ends every rank of the job (`MPI_Abort` on the world communicator), from anywhere (a panic
 /// hook).
