@@ -106,9 +106,8 @@ fn header(run: &Path) -> ppo::checkpoint::Header {
 /// any two processes).
 fn metric_bits(run: &Path) -> Vec<Vec<u64>> {
     let t = MetricsTable::read(&run.join("metrics.csv")).unwrap();
-    let timing = ["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
     let keep: Vec<usize> = (0..t.columns.len())
-        .filter(|&i| !timing.contains(&t.columns[i].as_str()))
+        .filter(|&i| !ppo::metrics::TIMING_COLUMNS.contains(&t.columns[i].as_str()))
         .collect();
     t.rows
         .iter()

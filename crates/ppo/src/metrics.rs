@@ -43,6 +43,10 @@ pub const COLUMNS: &[&str] = &[
     "live_normalized_test_return",
 ];
 
+/// The columns of [`COLUMNS`] that measure time: they differ between any two processes that train
+/// the same run, so comparisons of runs (repeats, resumes, ranks) leave them out.
+pub const TIMING_COLUMNS: &[&str] = &["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
+
 /// Earlier versions' headers, as the number of [`COLUMNS`] they began with: before
 /// `behaviour_weight` and `behaviour_truncated` (2026-12-15), and before
 /// `live_normalized_test_return` (2026-12-21). A `metrics.csv` with one of them is upgraded in

@@ -25,9 +25,8 @@ pub fn ppo(args: &[&str]) -> Command {
 /// column names and rows.
 pub fn deterministic_columns(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let t = MetricsTable::read(path).unwrap();
-    let timing = ["wall_s", "samples_per_s", "sim_s", "inference_s", "learn_s"];
     let keep: Vec<usize> = (0..t.columns.len())
-        .filter(|&i| !timing.contains(&t.columns[i].as_str()))
+        .filter(|&i| !ppo::metrics::TIMING_COLUMNS.contains(&t.columns[i].as_str()))
         .collect();
     let rows = t.rows.iter().map(|r| keep.iter().map(|&i| r[i]).collect()).collect();
     (keep.iter().map(|&i| t.columns[i].clone()).collect(), rows)
