@@ -8,6 +8,8 @@
 //! - [`WorldPose`] is forward kinematics (joints, bodies, COM, heading), and [`CharacterState`]
 //!   bundles the three: it is what the reward crate compares.
 //! - [`math`] is the one home of quaternion and heading conventions (y-up, w-first files).
+//! - [`catalogue`] holds the shipped clips' training settings (`motions/clips.toml`, compiled in):
+//!   which bodies end an episode on ground contact, and the longest training episode.
 //! - [`check_clip`] is the clip checker behind `cargo run -p kinematics -- check FILE`.
 //! - [`bvh`] reads BVH motion capture and retargets it onto humanoid3d
 //!   (`cargo run -p kinematics -- import-bvh FILE`).
@@ -30,6 +32,7 @@
 #![deny(missing_docs)]
 
 pub mod bvh;
+pub mod catalogue;
 pub mod character_file;
 pub mod check;
 pub mod clip;

@@ -81,6 +81,26 @@ fn run(cli: Cli, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Resu
             println!("wrote {}", out.display());
             return Ok(());
         }
+        Some(Command::Export { run, out, commit }) => {
+            let commit = commit.clone().unwrap_or_else(current_commit);
+            let file = crate::run::export_run(run, out, &commit)?;
+            let card = &file.header.card;
+            let bytes = std::fs::metadata(out).map_or(0, |m| m.len());
+            println!(
+                "wrote {} ({:.2} MB): {} seed {}, {} samples, commit {}; evaluation {:.3} over {} episodes ({:.0} % without a fall), check {:.3}",
+                out.display(),
+                bytes as f64 / 1e6,
+                card.clip,
+                card.seed,
+                card.samples,
+                card.commit,
+                card.evaluation.normalized_return,
+                card.evaluation.episodes,
+                100.0 * card.evaluation.no_fall_fraction,
+                card.check.normalized_return
+            );
+            return Ok(());
+        }
         Some(Command::Report { dir }) => {
             let summary = crate::report::write_report(dir)?;
             println!("wrote {}", summary.report.display());
@@ -107,7 +127,22 @@ fn run(cli: Cli, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Resu
         None => {}
     }
     if let Some(path) = &cli.eval {
-        let e = evaluate_run(path, cli.episodes, cli.live)?;
+        let e = match crate::run::resolve_policy(path) {
+            Some(file) => {
+                if cli.live {
+                    anyhow::bail!("--live: a policy file holds one policy; --live is for a run directory");
+                }
+                let policy = crate::policy_file::PolicyFile::read(&file)?;
+                let episode_s = policy.header.card.config.test_episode_s;
+                crate::run::evaluate_policy_file(&policy, cli.episodes, episode_s)?
+            }
+            None if !path.exists() && path.components().count() == 1 => anyhow::bail!(
+                "--eval {}: no such run directory or file, and no shipped policy of that name (shipped: {})",
+                path.display(),
+                crate::run::shipped_policies().join(", ")
+            ),
+            None => evaluate_run(path, cli.episodes, cli.live)?,
+        };
         println!("{}", serde_json::to_string_pretty(&e)?);
         return Ok(());
     }
@@ -152,4 +187,17 @@ fn stop_on_ctrl_c() -> anyhow::Result<Arc<AtomicBool>> {
         eprintln!("\ninterrupted: finishing this iteration and saving a checkpoint (Ctrl-C again to quit at once)");
     })?;
     Ok(stop)
+}
+
+/// `git rev-parse --short=12 HEAD` in the current directory, or `unknown`.
+fn current_commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .map(|s| s.trim().to_owned())
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".into())
 }

@@ -33,7 +33,8 @@ pub struct Cli {
     /// Continue the run in this directory from its checkpoint (optionally with a new --samples).
     #[arg(long, conflicts_with = "out")]
     pub resume: Option<PathBuf>,
-    /// Evaluate a checkpoint (file or run directory) and exit.
+    /// Evaluate and exit: a run directory or checkpoint, a policy file, or the name of a shipped
+    /// policy (`walk`, `backflip`, …: `policies/NAME.mimic`).
     #[arg(long)]
     pub eval: Option<PathBuf>,
     /// Episodes for --eval.
@@ -148,6 +149,19 @@ pub enum Command {
         /// The experiment directory (holding `experiment.json`).
         dir: PathBuf,
     },
+    /// Write a run's policy (mean network and observation normaliser, f16, with a card holding its
+    /// own evaluations) as a policy file for `--eval`, the viewer's `--policy` and `policies/`.
+    Export {
+        /// The run directory (or its checkpoint file).
+        run: PathBuf,
+        /// The policy file to write (for example `policies/walk.mimic`).
+        #[arg(long)]
+        out: PathBuf,
+        /// The commit of the code the run trained with, for the card (default: the current
+        /// `git rev-parse --short=12 HEAD`, or `unknown` outside a git checkout).
+        #[arg(long)]
+        commit: Option<String>,
+    },
     /// Overlay a column of several runs' metrics.csv on one SVG.
     Plot {
         /// Run directories.
@@ -256,6 +270,7 @@ impl Cli {
             c.policy_average_samples = n;
         }
         c.curriculum |= self.curriculum;
+        let c = c.with_clip_settings();
         c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
         Ok(c)
     }

@@ -144,6 +144,16 @@ pub struct PpoConfig {
     /// finals were 0.933 against 0.923, and 0.8 was held no sooner; on spinkick (2 seeds) tests were
     /// steadier but both finals lower.
     pub policy_average_samples: u64,
+    /// The bodies whose contact with the ground ends an episode as a fall, by name (`root`, `chest`,
+    /// …, `left_wrist`; empty: none). Unset, the clip's entry in `motions/clips.toml` (DeepMimic's
+    /// per-clip `--fall_contact_bodies`: all but the feet; cartwheel also lets the wrists touch;
+    /// crawl ends only on root, chest or neck contact; the getups and roll on none), or its
+    /// `[defaults]` for a clip file of the user's own. A run saves the resolved list.
+    pub fall_contact_bodies: Option<Vec<String>>,
+    /// The longest training episode (s), and the end of the curriculum's schedule. Unset, the clip's
+    /// entry in `motions/clips.toml` (DeepMimic's `--time_end_lim_max`: kick and punch 4, the rest
+    /// 20). A one-shot clip's episodes end at its end first. Tests run `test_episode_s`.
+    pub episode_time_limit_s: Option<f64>,
     /// Physics of the environments (rate, solver, joint projection, friction, control rate): saved
     /// with the run so that evaluation and the viewer use what training used. Runs saved before this
     /// field existed read as the current defaults.
@@ -189,6 +199,8 @@ impl Default for PpoConfig {
             final_episodes: 32,
             test_episode_s: 20.0,
             policy_average_samples: 0,
+            fall_contact_bodies: None,
+            episode_time_limit_s: None,
             sim: sim::SimConfig::default(),
         }
     }
@@ -241,8 +253,9 @@ pub struct ChangedDefault {
     pub mattered: fn(&serde_json::Map<String, serde_json::Value>) -> bool,
 }
 
-/// Sets each of [`CHANGED_DEFAULTS`] that a saved configuration lacks to what its run did; returns
-/// the fields it filled in, as `name = false`.
+/// Sets each of [`CHANGED_DEFAULTS`] that a saved configuration lacks to what its run did, and the
+/// clip settings of a run saved before they existed to what every such run trained with; returns
+/// the fields it filled in, as `name = value`.
 pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Value>) -> Vec<String> {
     let mut filled = Vec::new();
     for ChangedDefault { field, mattered } in CHANGED_DEFAULTS {
@@ -250,6 +263,23 @@ pub(crate) fn upgrade_saved(config: &mut serde_json::Map<String, serde_json::Val
             config.insert(field.into(), serde_json::Value::Bool(false));
             filled.push(format!("{field} = false"));
         }
+    }
+    // Before the per-clip settings (motions/clips.toml) every run, whatever its clip, ended
+    // episodes on the contact of every body but the feet, and trained episodes of up to 20 s (the
+    // curriculum ran to `test_episode_s`).
+    if !config.contains_key("fall_contact_bodies") {
+        let bodies = kinematics::catalogue::shipped().defaults().fall_contact_bodies.clone();
+        filled.push(format!("fall_contact_bodies = {bodies:?}"));
+        config.insert("fall_contact_bodies".into(), bodies.into());
+    }
+    if !config.contains_key("episode_time_limit_s") {
+        let curriculum = config.get("curriculum") == Some(&serde_json::Value::Bool(true));
+        let limit = match config.get("test_episode_s") {
+            Some(v) if curriculum => v.clone(),
+            _ => 20.0.into(),
+        };
+        filled.push(format!("episode_time_limit_s = {limit}"));
+        config.insert("episode_time_limit_s".into(), limit);
     }
     filled
 }
@@ -278,6 +308,37 @@ impl PpoConfig {
     #[must_use]
     pub fn critic_layers(&self) -> &[usize] {
         self.critic_hidden.as_deref().unwrap_or(&self.hidden)
+    }
+
+    /// The clip's settings this configuration trains with: each field set here, else the clip's
+    /// entry in the shipped catalogue ([`kinematics::catalogue`]; `motions/clips.toml`), else (a clip
+    /// file of the user's own) the catalogue's defaults.
+    #[must_use]
+    pub fn clip_settings(&self) -> kinematics::catalogue::ClipSettings {
+        let catalogue = kinematics::catalogue::shipped();
+        let own_file = std::path::Path::new(&self.clip).is_file();
+        let from = if own_file {
+            catalogue.defaults()
+        } else {
+            catalogue.settings_or_defaults(&self.clip)
+        };
+        kinematics::catalogue::ClipSettings {
+            fall_contact_bodies: self
+                .fall_contact_bodies
+                .clone()
+                .unwrap_or_else(|| from.fall_contact_bodies.clone()),
+            time_limit_s: self.episode_time_limit_s.unwrap_or(from.time_limit_s),
+        }
+    }
+
+    /// This configuration with the clip's settings ([`PpoConfig::clip_settings`]) written into it,
+    /// as a run saves it in `config.json`.
+    #[must_use]
+    pub fn with_clip_settings(mut self) -> Self {
+        let s = self.clip_settings();
+        self.fall_contact_bodies = Some(s.fall_contact_bodies);
+        self.episode_time_limit_s = Some(s.time_limit_s);
+        self
     }
 
     /// Samples per iteration (`num_envs × num_steps`).
@@ -396,6 +457,18 @@ impl PpoConfig {
             "a positive number of samples with the curriculum on",
             self.curriculum_samples,
         )?;
+        if let Some(names) = &self.fall_contact_bodies {
+            kinematics::catalogue::body_indices(&kinematics::humanoid3d(), names, "fall_contact_bodies")
+                .map_err(|e| e.to_string())?;
+        }
+        if let Some(limit) = self.episode_time_limit_s {
+            check(
+                "episode_time_limit_s",
+                pos_f(limit),
+                "a positive number of seconds",
+                limit,
+            )?;
+        }
         let m = &self.motion;
         if !(m.window_s.is_finite() && m.window_s > 0.0 && m.window_s <= 10.0) {
             return Err(format!(

@@ -16,11 +16,11 @@ use std::sync::Arc;
 
 use kinematics::{Clip, LoopMode, Skeleton};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sim::{EnvConfig, ImitationEnv, StepOutcome};
 
 /// Results of an evaluation.
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     /// Episodes run.
     pub episodes: usize,

@@ -9,6 +9,7 @@
 //! clips = ["walk"]
 //! seeds = [1, 2, 3, 4, 5]
 //! samples = 5_000_000
+//! # clip_samples = { walk = 3_000_000 }   # a clip's own budget, where it differs
 //! parallel = 2            # runs at once (default: cores / threads_per_run)
 //! threads_per_run = 1     # worker threads of each run (default 1)
 //! baseline = "baseline"   # the arm the others are compared with (default: "baseline", else the first)
@@ -70,8 +71,12 @@ pub struct ExperimentFile {
     pub clips: Vec<String>,
     /// Seeds; every (clip, arm) runs each.
     pub seeds: Vec<u64>,
-    /// Sample budget of every run.
+    /// Sample budget of every run, unless its clip has its own in `clip_samples`.
     pub samples: u64,
+    /// Budgets of their own for some clips (by the clip's folder name):
+    /// `[clip_samples]` then `crawl = 13_600_000`.
+    #[serde(default)]
+    pub clip_samples: std::collections::BTreeMap<String, u64>,
     /// Runs training at once (default: available cores / `threads_per_run`, at least 1).
     #[serde(default)]
     pub parallel: Option<usize>,
@@ -265,6 +270,14 @@ impl Experiment {
             }
             clip_names.push(name);
         }
+        for (clip, &n) in &file.clip_samples {
+            if !clip_names.contains(clip) {
+                bail!("clip_samples.{clip}: not one of the clips ({})", clip_names.join(", "));
+            }
+            if n == 0 {
+                bail!("clip_samples.{clip}: expected a positive sample budget, found 0");
+            }
+        }
         let mut base = file.base.clone();
         motion_as_table(&mut base);
         let mut recorded_in = std::collections::BTreeMap::new();
@@ -319,11 +332,14 @@ impl Experiment {
                     merge(&mut table, &overrides);
                     table.insert("clip".into(), toml::Value::String(clip.clone()));
                     table.insert("seed".into(), toml::Value::Integer(seed as i64));
-                    table.insert("samples".into(), toml::Value::Integer(file.samples as i64));
+                    let budget = file.clip_samples.get(clip_name).copied().unwrap_or(file.samples);
+                    table.insert("samples".into(), toml::Value::Integer(budget as i64));
                     table.insert("threads".into(), toml::Value::Integer(file.threads_per_run as i64));
                     let config: PpoConfig = toml::Value::Table(table)
                         .try_into()
                         .with_context(|| format!("arms.{arm} (over base)"))?;
+                    // The clip's own settings (motions/clips.toml) where base and arm leave them.
+                    let config = config.with_clip_settings();
                     config
                         .validate()
                         .map_err(|e| anyhow::anyhow!("arms.{arm}: config: {e}"))?;
@@ -349,6 +365,7 @@ impl Experiment {
                 baseline,
                 seeds: file.seeds,
                 samples: file.samples,
+                clip_samples: file.clip_samples,
                 recorded_in,
             },
             parallel,
@@ -474,6 +491,9 @@ impl Experiment {
         });
         if !self.spec.recorded_in.is_empty() {
             plan["recorded_in"] = serde_json::to_value(&self.spec.recorded_in)?;
+        }
+        if !self.spec.clip_samples.is_empty() {
+            plan["clip_samples"] = serde_json::to_value(&self.spec.clip_samples)?;
         }
         crate::run::write_atomically(
             &self.dir.join("experiment.json"),

@@ -259,6 +259,70 @@ impl FrozenMlp {
         Ok(())
     }
 
+    /// Every parameter, layer by layer (weight `[d_in, d_out]` row-major, then bias): the order of
+    /// [`FrozenMlp::to_le_bytes`].
+    #[must_use]
+    pub fn parameters(&self) -> Vec<f32> {
+        self.layers
+            .iter()
+            .flat_map(|l| l.weight.iter().chain(l.bias.iter().flatten()).copied())
+            .collect()
+    }
+
+    /// Overwrites every parameter from [`FrozenMlp::parameters`]' order; an error when `values`
+    /// has another length.
+    pub fn set_parameters(&mut self, values: &[f32]) -> Result<(), String> {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        self.load_le_bytes(&bytes)
+    }
+
+    /// The layers' shapes, `(d_in, d_out, has_bias)`, input first.
+    #[must_use]
+    pub fn layer_shapes(&self) -> Vec<(usize, usize, bool)> {
+        self.layers
+            .iter()
+            .map(|l| (l.d_in, l.d_out, l.bias.is_some()))
+            .collect()
+    }
+
+    /// A network of the given layer shapes (`(d_in, d_out, has_bias)`, each layer's `d_in` the
+    /// previous one's `d_out`) holding `values` in [`FrozenMlp::parameters`]' order; an error says
+    /// what does not fit.
+    pub fn from_parameters(layers: &[(usize, usize, bool)], values: &[f32]) -> Result<FrozenMlp, String> {
+        if layers.is_empty() {
+            return Err("no layers".into());
+        }
+        if let Some(i) = layers.windows(2).position(|w| w[0].1 != w[1].0) {
+            return Err(format!("layer {i}'s output does not match layer {}'s input", i + 1));
+        }
+        let mut rest = values;
+        let mut out = Vec::with_capacity(layers.len());
+        for &(d_in, d_out, bias) in layers {
+            let n_w = d_in.checked_mul(d_out).ok_or("layer size overflows")?;
+            let n_b = if bias { d_out } else { 0 };
+            let n = n_w.checked_add(n_b).ok_or("layer size overflows")?;
+            if rest.len() < n {
+                return Err(format!(
+                    "{} parameters for layers that need more (a {d_in}×{d_out} layer has {n})",
+                    values.len()
+                ));
+            }
+            let (w, tail) = rest.split_at(n_w);
+            let (b, tail) = tail.split_at(n_b);
+            out.push(Dense {
+                weight: w.to_vec(),
+                bias: bias.then(|| b.to_vec()),
+                d_in,
+                d_out,
+            });
+            rest = tail;
+        }
+        if !rest.is_empty() {
+            return Err(format!("{} parameters left over after the last layer", rest.len()));
+        }
+        Ok(FrozenMlp { layers: out })
+    }
+
     /// Input width.
     #[must_use]
     pub fn d_input(&self) -> usize {

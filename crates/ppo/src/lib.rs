@@ -13,6 +13,8 @@
 //!   rank's figures (`ranks.csv`).
 //! - [`train`]: the loop, sequential or overlapped; [`checkpoint`]: everything needed to resume, written
 //!   atomically; [`metrics`]: `metrics.csv` and SVG learning curves; [`evaluate`]: test episodes.
+//! - [`policy_file`]: a trained policy to ship (mean network and normaliser, f16, with a card),
+//!   written by `ppo export` and played by `ppo --eval NAME` and the viewer.
 //! - [`app`]: the `ppo` command itself (parse, dispatch, stop on Ctrl-C), which the `ppo` and
 //!   `ppo-mpi` programs share.
 //!
@@ -49,6 +51,7 @@ pub mod learn;
 pub mod metrics;
 pub mod normalizer;
 pub mod policy;
+pub mod policy_file;
 pub mod ranks;
 pub mod report;
 pub mod rollout;

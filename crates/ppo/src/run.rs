@@ -9,7 +9,7 @@ use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
 use reward::{Preset, RewardConfig};
-use sim::EnvConfig;
+use sim::{EnvConfig, observation_len};
 
 use crate::checkpoint;
 use crate::collective::{Collective, Single, rank_seed};
@@ -17,6 +17,7 @@ use crate::config::PpoConfig;
 use crate::envs::{ImitationVecEnv, VecEnvironment};
 use crate::evaluate::{Evaluation, evaluate};
 use crate::metrics::{COLUMNS, MetricsWriter, read_column, svg_plot};
+use crate::policy_file::{PolicyCard, PolicyFile};
 use crate::ranks::RanksLog;
 use crate::train::{MeanPolicy, Trainer};
 
@@ -68,9 +69,11 @@ pub fn resolve_clip(name_or_path: &str) -> anyhow::Result<PathBuf> {
     )
 }
 
-/// The environment configuration a PPO config implies (reward preset, motion term).
+/// The environment configuration a PPO config implies (reward preset, motion term, the clip's
+/// fall-contact bodies and training time limit).
 #[must_use]
 pub fn env_config(config: &PpoConfig) -> EnvConfig {
+    let clip = config.clip_settings();
     let preset = if config.reward_preset == "paper" {
         Preset::Paper
     } else {
@@ -82,11 +85,14 @@ pub fn env_config(config: &PpoConfig) -> EnvConfig {
             ..RewardConfig::preset(preset)
         },
         sim: config.sim.clone(),
+        fall_contact_bodies: Some(clip.fall_contact_bodies),
+        time_limit_s: clip.time_limit_s,
         ..EnvConfig::default()
     }
 }
 
-fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
+/// humanoid3d and the clip a configuration names.
+pub fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
     let skeleton = humanoid3d();
     let path = resolve_clip(&config.clip)?;
     let clip = Clip::load(&path, &skeleton, ClipOptions::default())?;
@@ -233,6 +239,9 @@ fn train_ranks(
     bar: &ProgressBar,
     comm: Arc<dyn Collective>,
 ) -> anyhow::Result<()> {
+    // The clip's settings as the run trains with them, saved in config.json and the checkpoint (a
+    // run saved before they existed resolves to what it trained with: walk's and spinkick's).
+    let config = config.with_clip_settings();
     let lead = comm.rank() == 0;
     let parallel = comm.size() > 1;
     if parallel {
@@ -299,7 +308,7 @@ fn train_ranks(
             trainer.envs.set_time_limit_s(curriculum_time_limit_s(
                 trainer.samples,
                 config.curriculum_samples,
-                config.test_episode_s,
+                config.clip_settings().time_limit_s,
             ));
         }
         let iteration_started = std::time::Instant::now();
@@ -491,6 +500,131 @@ pub fn evaluate_run(path: &Path, episodes: usize, live: bool) -> anyhow::Result<
         run.trainer.mean_policy()
     };
     evaluate_policy(&run.trainer, &run.skeleton, &run.clip, episodes, policy)
+}
+
+/// The folder of shipped policies (`policies/` in the repository; `MIMIC_POLICIES` overrides).
+#[must_use]
+pub fn policies_dir() -> PathBuf {
+    std::env::var_os("MIMIC_POLICIES").map_or_else(
+        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../policies")),
+        PathBuf::from,
+    )
+}
+
+/// Names of the shipped policies (`policies/<name>.mimic`), sorted.
+#[must_use]
+pub fn shipped_policies() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(policies_dir())
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    e.file_name()
+                        .to_str()
+                        .and_then(|n| n.strip_suffix(".mimic"))
+                        .map(str::to_owned)
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    names
+}
+
+/// A policy file named by `name_or_path`: a file that starts as a policy file does, or the name
+/// of a shipped policy (`walk` → `policies/walk.mimic`). `None` for anything else (a run directory
+/// or a checkpoint).
+#[must_use]
+pub fn resolve_policy(name_or_path: &Path) -> Option<PathBuf> {
+    if name_or_path.is_file() {
+        let mut head = [0_u8; 13];
+        let is_policy = std::fs::File::open(name_or_path)
+            .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+            .is_ok()
+            && &head == b"MIMIC-POLICY ";
+        return is_policy.then(|| name_or_path.to_owned());
+    }
+    let name = name_or_path.to_str()?;
+    let shipped = policies_dir().join(format!("{name}.mimic"));
+    (!name.contains(['/', '\\']) && shipped.is_file()).then_some(shipped)
+}
+
+/// Evaluates a policy file on its own clip and environment (the card's configuration, without
+/// the motion term, as every test): `episodes` deterministic episodes of `episode_s` from spread
+/// start phases.
+pub fn evaluate_policy_file(policy: &PolicyFile, episodes: usize, episode_s: f64) -> anyhow::Result<Evaluation> {
+    let config = &policy.header.card.config;
+    let (skeleton, clip) = load_clip(config)?;
+    crate::subnormals::set_flush_to_zero_in_pool(config.flush_subnormals);
+    let mut env = env_config(config);
+    env.reward = env.reward.with_motion(false);
+    let mut mean = policy.mean_policy();
+    let d_obs = observation_len(skeleton.num_joints());
+    if mean.observation_len() != d_obs {
+        bail!(
+            "the policy takes {} observation values and the environment gives {d_obs}",
+            mean.observation_len()
+        );
+    }
+    evaluate(&skeleton, &clip, &env, episode_s, episodes, &mut |obs| {
+        mean.act(obs).to_vec()
+    })
+}
+
+/// The simulation settings in which `a` differs from `b`, each as `field: A against B` (empty when
+/// they are the same).
+pub fn differing_sim_settings(a: &sim::SimConfig, b: &sim::SimConfig) -> anyhow::Result<Vec<String>> {
+    let (a, b) = (serde_json::to_value(a)?, serde_json::to_value(b)?);
+    let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
+        bail!("simulation settings serialise as objects");
+    };
+    Ok(a.iter()
+        .filter(|(k, v)| b.get(*k) != Some(v))
+        .map(|(k, v)| format!("sim.{k}: {v} against {}", b.get(k).unwrap_or(&serde_json::Value::Null)))
+        .collect())
+}
+
+/// Exports a run's policy (its checkpoint's mean network, the averaged one with
+/// `policy_average_samples`, and its normaliser) as a policy file at `out`, with a card naming
+/// `commit` and holding the file's own evaluations: the run's final evaluation (its
+/// `final_episodes`, or 32, episodes of `test_episode_s`) and the short check. The card is also
+/// written beside it as JSON (`NAME.card.json`).
+pub fn export_run(run: &Path, out: &Path, commit: &str) -> anyhow::Result<PolicyFile> {
+    let loaded = load_run(run)?;
+    let config = loaded.header.config.clone().with_clip_settings();
+    let policy = loaded.trainer.mean_policy();
+    let (normalizer, mean) = policy.parts();
+    let card = PolicyCard {
+        clip: config.clip.clone(),
+        seed: config.seed,
+        samples: loaded.header.samples,
+        commit: commit.to_owned(),
+        config: config.clone(),
+        evaluation: Evaluation::default(),
+        check: Evaluation::default(),
+    };
+    let mut file = PolicyFile::new(card, normalizer.clone(), mean);
+    let episodes = if config.final_episodes > 0 {
+        config.final_episodes
+    } else {
+        32
+    };
+    file.header.card.evaluation = evaluate_policy_file(&file, episodes, config.test_episode_s)?;
+    file.header.card.check = evaluate_policy_file(
+        &file,
+        crate::policy_file::check_episodes(),
+        crate::policy_file::check_episode_s(),
+    )?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    file.write(out)?;
+    // The card beside the file, for reading (`walk.mimic` → `walk.card.json`).
+    let card_path = out.with_extension("card.json");
+    write_atomically(
+        &card_path,
+        format!("{}\n", serde_json::to_string_pretty(&file.header.card)?).as_bytes(),
+    )?;
+    Ok(file)
 }
 
 /// Overlays `column` of several runs on one SVG.

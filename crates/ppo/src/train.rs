@@ -529,6 +529,35 @@ pub struct MeanPolicy {
 }
 
 impl MeanPolicy {
+    /// The policy of a normaliser and a mean network (from a policy file, [`crate::policy_file`]).
+    #[must_use]
+    pub fn new(normalizer: Normalizer, mean: FrozenMlp) -> MeanPolicy {
+        MeanPolicy {
+            normalizer,
+            mean,
+            obs: Vec::new(),
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Its normaliser and mean network (what a policy file stores).
+    #[must_use]
+    pub fn parts(&self) -> (&Normalizer, &FrozenMlp) {
+        (&self.normalizer, &self.mean)
+    }
+
+    /// Observation width.
+    #[must_use]
+    pub fn observation_len(&self) -> usize {
+        self.mean.d_input()
+    }
+
+    /// Action width.
+    #[must_use]
+    pub fn action_len(&self) -> usize {
+        self.mean.d_output()
+    }
+
     /// Mean actions `[rows, d_act]` for `obs_raw` (`[rows, d_obs]`, unnormalised).
     ///
     /// # Panics

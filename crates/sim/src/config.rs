@@ -79,8 +79,14 @@ pub struct EnvConfig {
     pub time_limit_s: f64,
     /// Reference-state initialisation: start at a random phase (else at phase 0).
     pub random_start: bool,
-    /// End the episode when a fall-contact body (all but the feet) touches the ground.
+    /// End the episode when a fall-contact body touches the ground.
     pub early_termination: bool,
+    /// The bodies whose contact with the ground ends an episode as a fall, by name (for humanoid3d:
+    /// `root`, `chest`, …, `left_wrist`; an empty list: no contact ends one). `None`: the
+    /// character's own flags ([`kinematics::Body::fall_contact`]; humanoid3d's are every body but
+    /// the feet, DeepMimic's default). Per-clip lists live in `motions/clips.toml`
+    /// ([`kinematics::catalogue`]). An unknown name is an [`crate::EnvError::UnknownBody`].
+    pub fall_contact_bodies: Option<Vec<String>>,
     /// Body speed above which the simulation counts as diverged (m/s and rad/s). DeepMimic: 100.
     pub max_body_speed: f32,
     /// Contact distance below which a fall-contact body touches the ground (m). DeepMimic: 1 mm.
@@ -97,6 +103,7 @@ impl Default for EnvConfig {
             time_limit_s: 20.0,
             random_start: true,
             early_termination: true,
+            fall_contact_bodies: None,
             max_body_speed: 100.0,
             fall_contact_distance_m: 0.001,
             reset_clearance_m: 0.001,

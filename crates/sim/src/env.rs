@@ -16,8 +16,9 @@
 //!   anchor): its history stays the continuous motion that a character imitating it performs. With
 //!   [`reward::MotionEncodingConfig::prefill_history`], a reset fills both histories with the
 //!   reference's own past, so the term is active from the first step.
-//! - **Endings** ([`StepOutcome`]): a fall (a fall-contact body touches the ground: reward 0), the clip
-//!   ending (`Loop: none`), the time limit (the only one a learner should bootstrap), and divergence
+//! - **Endings** ([`StepOutcome`]): a fall (a fall-contact body touches the ground: reward 0; which
+//!   bodies count is [`EnvConfig::fall_contact_bodies`], per clip), the clip ending (`Loop: none`, as
+//!   DeepMimic's `CheckTerminate`: once the reference runs past the clip's end), the time limit (the only one a learner should bootstrap), and divergence
 //!   (non-finite state or body speeds above the bound: reward 0, counted, never a panic).
 
 use std::sync::Arc;
@@ -97,6 +98,9 @@ pub enum EnvError {
     /// The reward config does not fit the skeleton.
     #[error(transparent)]
     Reward(#[from] RewardError),
+    /// A fall-contact body name the skeleton does not have.
+    #[error(transparent)]
+    UnknownBody(#[from] kinematics::catalogue::UnknownBody),
     /// `sim_hz` is not a positive multiple of `control_hz`.
     #[error("sim_hz ({sim_hz}) must be a positive multiple of control_hz ({control_hz})")]
     Rates {
@@ -191,8 +195,18 @@ impl ImitationEnv {
         let n = skeleton.num_joints();
         let history = reward.motion_history(1.0 / s.control_hz);
         let scratch = CharacterState::new(&skeleton);
+        let fall_body = match &config.fall_contact_bodies {
+            None => skeleton.bodies.iter().map(|b| b.fall_contact).collect(),
+            Some(names) => {
+                let mut flags = vec![false; skeleton.bodies.len()];
+                for i in kinematics::catalogue::body_indices(&skeleton, names, "fall_contact_bodies")? {
+                    flags[i] = true;
+                }
+                flags
+            }
+        };
         Ok(ImitationEnv {
-            fall_body: skeleton.bodies.iter().map(|b| b.fall_contact).collect(),
+            fall_body,
             sim: CharacterState::new(&skeleton),
             reference: CharacterState::new(&skeleton),
             actions: ActionSpace::new(&skeleton),
@@ -270,6 +284,12 @@ impl ImitationEnv {
     #[must_use]
     pub fn episode_time_s(&self) -> f64 {
         self.t_episode_s
+    }
+
+    /// Whether each body's ground contact ends an episode (indexed like the skeleton's bodies).
+    #[must_use]
+    pub fn fall_contact_flags(&self) -> &[bool] {
+        &self.fall_body
     }
 
     /// Episode endings so far.

@@ -45,6 +45,9 @@ pub struct ViewerOptions {
     pub no_error_colours: bool,
     /// Policy mode: where the reference ghost is drawn.
     pub ghost: Option<GhostDisplay>,
+    /// A policy file or the name of a shipped policy (`policies/NAME.mimic`) to play in policy
+    /// mode, instead of a run's (`runs`).
+    pub policy: Option<PathBuf>,
 }
 
 /// The viewer's whole state.
@@ -98,7 +101,7 @@ impl ViewerApp {
             skeleton,
         };
         let clip_name = options.clip.clone().unwrap_or_else(|| {
-            if options.runs.is_empty() {
+            if options.runs.is_empty() && options.policy.is_none() {
                 "walk".to_owned()
             } else {
                 String::new()
@@ -112,20 +115,22 @@ impl ViewerApp {
                 let _ = app.training.open(run);
             }
         }
-        if let Some(run) = options.runs.first() {
+        if let Some(run) = options.policy.as_ref().or(options.runs.first()) {
             app.load_policy(run);
             if app.clip.is_none()
                 && let Some(p) = &app.policy
             {
-                let name = p.run.header.config.clip.clone();
-                app.clip = Some(ClipPlayer::new(name, p.run.clip.clone(), &app.skeleton));
+                let name = p.config.clip.clone();
+                app.clip = Some(ClipPlayer::new(name, p.clip.clone(), &app.skeleton));
             }
         }
-        app.mode = options.mode.unwrap_or(if options.runs.is_empty() {
-            Mode::Clip
-        } else {
-            Mode::Policy
-        });
+        app.mode = options
+            .mode
+            .unwrap_or(if options.runs.is_empty() && options.policy.is_none() {
+                Mode::Clip
+            } else {
+                Mode::Policy
+            });
         if let Some(p) = &mut app.policy {
             if let Some(g) = options.ghost {
                 p.ghost = g;
@@ -296,8 +301,15 @@ impl ViewerApp {
                 egui::ComboBox::from_label("shipped clip")
                     .selected_text(self.clip.as_ref().map_or("—", |c| c.name.as_str()).to_owned())
                     .show_ui(ui, |ui| {
+                        let policies = ppo::run::shipped_policies();
                         for name in ppo::run::shipped_clips() {
-                            if ui.selectable_label(false, &name).clicked() {
+                            // Clips with a shipped policy are marked; policy mode plays them.
+                            let label = if policies.contains(&name) {
+                                format!("{name}  (policy)")
+                            } else {
+                                name.clone()
+                            };
+                            if ui.selectable_label(false, label).clicked() {
                                 chosen = Some(name);
                             }
                         }
@@ -319,8 +331,23 @@ impl ViewerApp {
             Mode::Policy => {
                 ui.heading("Policy");
                 let mut chosen: Option<PathBuf> = None;
+                let shipped = ppo::run::shipped_policies();
+                if !shipped.is_empty() {
+                    egui::ComboBox::from_label("shipped policy")
+                        .selected_text("choose a clip")
+                        .show_ui(ui, |ui| {
+                            for name in &shipped {
+                                if ui.selectable_label(false, name).clicked() {
+                                    chosen = Some(PathBuf::from(name));
+                                }
+                            }
+                        });
+                }
                 ui.horizontal(|ui| {
-                    ui.add(egui::TextEdit::singleline(&mut self.policy_input).hint_text("run dir or checkpoint"));
+                    ui.add(
+                        egui::TextEdit::singleline(&mut self.policy_input)
+                            .hint_text("policy file or name, run dir or checkpoint"),
+                    );
                     if ui.button("load").clicked() {
                         chosen = Some(PathBuf::from(self.policy_input.trim()));
                     }
@@ -468,7 +495,7 @@ impl ViewerApp {
             Mode::Policy => self.policy.as_ref().map(|p| {
                 format!(
                     "policy {} — blue: simulated (purple to red where a joint is off), white: reference",
-                    p.run.header.config.clip
+                    p.config.clip
                 )
             }),
             Mode::Training => None,

@@ -1,4 +1,5 @@
-//! `viewer`: the mimic viewer. With no arguments it plays the walk clip.
+//! `viewer`: the mimic viewer. With no arguments it plays the shipped walk policy beside its
+//! reference (the walk clip where no policy is shipped).
 
 use std::path::PathBuf;
 
@@ -18,7 +19,11 @@ struct Args {
     /// show in training mode. Repeat it to overlay several runs' curves (the first one's policy plays).
     #[arg(long)]
     run: Vec<PathBuf>,
-    /// Mode to open in (default: policy with --run, clip otherwise).
+    /// A shipped policy by name (walk, backflip, …: `policies/NAME.mimic`) or a policy file, played
+    /// live beside its reference. With no --clip, --run or --policy, the walk policy plays.
+    #[arg(long, conflicts_with = "run")]
+    policy: Option<PathBuf>,
+    /// Mode to open in (default: policy with --run or --policy, clip otherwise).
     #[arg(long, value_enum)]
     mode: Option<Mode>,
     /// Clip mode: start paused at this clip time (s). Policy mode: run the policy this long, then pause.
@@ -59,7 +64,13 @@ fn parse_size(s: &str) -> anyhow::Result<[f32; 2]> {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let size = parse_size(&args.size)?;
+    // With nothing named, open on the shipped walk policy (if this checkout has it), live.
+    let policy = args.policy.or_else(|| {
+        (args.clip.is_none() && args.run.is_empty() && ppo::run::shipped_policies().iter().any(|p| p == "walk"))
+            .then(|| PathBuf::from("walk"))
+    });
     let options = ViewerOptions {
+        policy,
         clip: args.clip,
         runs: args.run,
         mode: args.mode,

@@ -6,10 +6,14 @@
 //! times the playback speed.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::Vec3;
 use kinematics::math::angle_between;
-use ppo::run::{LoadedRun, env_config, load_run};
+use kinematics::{Clip, Skeleton};
+use ppo::PpoConfig;
+use ppo::policy_file::PolicyFile;
+use ppo::run::{env_config, load_run};
 use ppo::train::MeanPolicy;
 use sim::{ImitationEnv, StepOutcome};
 
@@ -85,11 +89,17 @@ pub struct PushMark {
 
 /// A loaded policy and the environment it plays in.
 pub struct PolicyRunner {
-    /// Where it was loaded from (run directory or checkpoint file).
+    /// Where it was loaded from (run directory, checkpoint file, or policy file).
     pub source: PathBuf,
-    /// The checkpoint: configuration, counters, weights.
-    pub run: LoadedRun,
-    /// The checkpoint's deterministic policy, copied once at load (every step runs it).
+    /// What was loaded, in one line (the panel's first).
+    pub description: String,
+    /// The configuration it trained with (its environment is built from it).
+    pub config: PpoConfig,
+    /// The character.
+    pub skeleton: Arc<Skeleton>,
+    /// The clip it imitates.
+    pub clip: Arc<Clip>,
+    /// The deterministic policy, copied once at load (every step runs it).
     policy: MeanPolicy,
     /// The environment.
     pub env: ImitationEnv,
@@ -126,27 +136,71 @@ pub struct PolicyRunner {
 }
 
 impl PolicyRunner {
-    /// Loads a run directory or checkpoint file and starts an episode at phase 0.
+    /// Loads a policy and starts an episode at phase 0: a policy file or the name of a shipped
+    /// policy (`walk` → `policies/walk.mimic`), which must have trained with this viewer's
+    /// simulation settings, or a run directory or checkpoint file, which plays in its own.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let run = load_run(path)?;
-        let config = sim::EnvConfig {
-            random_start: false,
-            ..env_config(&run.header.config)
+        let (description, config, skeleton, clip, policy) = match ppo::run::resolve_policy(path) {
+            Some(file) => {
+                let policy = PolicyFile::read(&file)?;
+                let card = &policy.header.card;
+                let differing = ppo::run::differing_sim_settings(&card.config.sim, &sim::SimConfig::default())?;
+                if !differing.is_empty() {
+                    anyhow::bail!(
+                        "{} trained with other simulation settings than this viewer's ({}): retrain and export it \
+                         with this build, or play its run directory, which plays in its own settings",
+                        file.display(),
+                        differing.join("; ")
+                    );
+                }
+                let (skeleton, clip) = ppo::run::load_clip(&card.config)?;
+                let description = format!(
+                    "{}: policy for {}, seed {}, {} samples, commit {}; evaluated {:.3} over {} episodes, {:.0} % without a fall",
+                    file.display(),
+                    card.clip,
+                    card.seed,
+                    card.samples,
+                    card.commit,
+                    card.evaluation.normalized_return,
+                    card.evaluation.episodes,
+                    100.0 * card.evaluation.no_fall_fraction
+                );
+                (description, card.config.clone(), skeleton, clip, policy.mean_policy())
+            }
+            None => {
+                let run = load_run(path)?;
+                let h = &run.header;
+                let description = format!(
+                    "{}: clip {}, {} samples, iteration {}{}",
+                    path.display(),
+                    h.config.clip,
+                    h.samples,
+                    h.iteration,
+                    if h.config.motion.enabled {
+                        ", motion term on"
+                    } else {
+                        ""
+                    }
+                );
+                let policy = run.trainer.mean_policy();
+                (description, run.header.config.clone(), run.skeleton, run.clip, policy)
+            }
         };
-        let env = ImitationEnv::new(
-            run.skeleton.clone(),
-            run.clip.clone(),
-            config,
-            run.header.config.seed,
-            1 << 41,
-        )?;
-        let n = run.skeleton.num_joints();
+        let env_config = sim::EnvConfig {
+            random_start: false,
+            ..env_config(&config)
+        };
+        let env = ImitationEnv::new(skeleton.clone(), clip.clone(), env_config, config.seed, 1 << 41)?;
+        let n = skeleton.num_joints();
         let mut p = PolicyRunner {
             source: path.to_owned(),
+            description,
+            config,
+            skeleton,
+            clip,
             obs: vec![0.0; env.observation_len()],
             env,
-            policy: run.trainer.mean_policy(),
-            run,
+            policy,
             playing: true,
             speed: 1.0,
             reset_phase: 0.0,
@@ -299,19 +353,7 @@ impl PolicyRunner {
 
     /// The controls: play/pause/step/reset, phase, speed, ghost, push tool, episode readout.
     pub fn controls(&mut self, ui: &mut egui::Ui) {
-        let h = &self.run.header;
-        ui.label(format!(
-            "{}: clip {}, {} samples, iteration {}{}",
-            self.source.display(),
-            h.config.clip,
-            h.samples,
-            h.iteration,
-            if h.config.motion.enabled {
-                ", motion term on"
-            } else {
-                ""
-            }
-        ));
+        ui.label(&self.description);
         ui.horizontal(|ui| {
             let label = if self.playing { "pause" } else { "play" };
             if ui.button(label).clicked() {
@@ -343,7 +385,7 @@ impl PolicyRunner {
         });
         ui.separator();
         ui.label("push");
-        let skeleton = self.run.skeleton.clone();
+        let skeleton = self.skeleton.clone();
         egui::ComboBox::from_label("body")
             .selected_text(skeleton.bodies[self.push_body].name.clone())
             .show_ui(ui, |ui| {

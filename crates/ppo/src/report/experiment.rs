@@ -54,7 +54,7 @@ fn read_arm(dir: &Path, spec: &ExperimentSpec, clip: &str, arm: &str) -> Result<
             not_run.push(seed);
             continue;
         }
-        let run = run_summary(&run_dir, spec.samples)?;
+        let run = run_summary(&run_dir, spec.budget(clip))?;
         if run.last_samples <= 0.0 && run.tests.is_empty() {
             not_run.push(seed); // header only: started, nothing logged yet
         } else {
@@ -80,7 +80,7 @@ fn figure(spec: &ExperimentSpec, clip: &str, arms: &[ArmSummary], wall: bool) ->
     let x_max = if wall {
         data_max
     } else {
-        data_max.max(spec.samples as f64 / 1e6)
+        data_max.max(spec.budget(clip) as f64 / 1e6)
     };
     let x_max = if x_max > 0.0 { x_max } else { 1.0 };
     let series = arms

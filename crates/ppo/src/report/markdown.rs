@@ -112,7 +112,16 @@ pub fn render(summary: &ReportSummary) -> String {
         .collect();
     let _ = writeln!(s, "- Arms: {}", list(&arms));
     let _ = writeln!(s, "- Seeds planned: {}", list(&spec.seeds));
-    let _ = writeln!(s, "- Budget: {:.2} M samples per run", spec.samples as f64 / 1e6);
+    if spec.clip_samples.is_empty() {
+        let _ = writeln!(s, "- Budget: {:.2} M samples per run", spec.samples as f64 / 1e6);
+    } else {
+        let per_clip: Vec<String> = spec
+            .clips
+            .iter()
+            .map(|c| format!("{c} {:.2} M", spec.budget(c) as f64 / 1e6))
+            .collect();
+        let _ = writeln!(s, "- Budget per run, by clip: {}", per_clip.join(", "));
+    }
     for (arm, other) in &spec.recorded_in {
         let _ = writeln!(
             s,

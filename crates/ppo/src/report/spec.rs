@@ -23,8 +23,12 @@ pub struct ExperimentSpec {
     pub baseline: String,
     /// Planned seeds.
     pub seeds: Vec<u64>,
-    /// Sample budget of every run (environment control steps).
+    /// Sample budget of every run (environment control steps), unless its clip has its own in
+    /// `clip_samples`.
     pub samples: u64,
+    /// Clips with a budget of their own: clip → samples ([`ExperimentSpec::budget`]).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub clip_samples: BTreeMap<String, u64>,
     /// Arms whose runs another experiment trained: arm → that experiment's directory, relative to
     /// this one (`../walk-default`). Their runs are read from `<that>/<clip>/<arm>/seed-<n>/`, so a
     /// comparison reuses recorded runs without copies; the runner checks them against this
@@ -34,6 +38,12 @@ pub struct ExperimentSpec {
 }
 
 impl ExperimentSpec {
+    /// The sample budget of `clip`'s runs: its own in `clip_samples`, else `samples`.
+    #[must_use]
+    pub fn budget(&self, clip: &str) -> u64 {
+        self.clip_samples.get(clip).copied().unwrap_or(self.samples)
+    }
+
     /// Reads and checks `dir/experiment.json`.
     pub fn read(dir: &Path) -> Result<Self, ReportError> {
         let path = dir.join("experiment.json");
@@ -58,6 +68,14 @@ impl ExperimentSpec {
         };
         if self.samples == 0 {
             return fail("\"samples\" is 0: the budget must be positive".into());
+        }
+        for (clip, &n) in &self.clip_samples {
+            if !self.clips.contains(clip) {
+                return fail(format!("clip_samples names {clip:?}, which is not one of the clips"));
+            }
+            if n == 0 {
+                return fail(format!("clip_samples.{clip} is 0: the budget must be positive"));
+            }
         }
         if !self.arms.contains(&self.baseline) {
             return fail(format!(
