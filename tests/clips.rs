@@ -90,7 +90,7 @@ fn zero_or_negative_duration_is_rejected() {
         &format!(r#"{{"Loop":"wrap","Frames":[[0.1,{ZERO_POSE}],[0,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#),
     );
     assert!(
-        e.contains("dur.txt") && e.contains("frame 1, column 0 (frame duration)") && e.contains("positive"),
+        e.contains("dur.txt") && e.contains("frame 1, column 0 (frame duration)") && e.contains("at least 0.0001 s"),
         "{e}"
     );
     let e = parse_err(
@@ -100,23 +100,31 @@ fn zero_or_negative_duration_is_rejected() {
     assert!(e.contains("frame 0, column 0"), "{e}");
 }
 
-/// A duration too small to move the clip's time forward in f64 (here 1e-17 s after 1 s) used to reach
-/// an assertion in `Clip::from_frames`; it is a parse error naming the frame, and the same clip with
-/// a representable duration (1e-9 s) still loads (the negative control).
+/// A duration too small to move the clip's time forward in f64 (here 1 ms after 1e14 s, where f64
+/// steps by 16 ms) used to reach an assertion in `Clip::from_frames`; it is a parse error naming the
+/// frame, and so is a frame shorter than the 0.1 ms minimum (1e-9 s after 1 s); a clip with the
+/// minimum after 1 s still loads (the negative control).
 #[test]
 fn a_frame_duration_below_the_time_resolution_is_rejected_and_named() {
     let skeleton = kinematics::humanoid3d();
-    let clip = |d: &str| {
-        format!(r#"{{"Loop":"wrap","Frames":[[1.0,{ZERO_POSE}],[{d},{ZERO_POSE}],[0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#)
+    let clip = |first: &str, d: &str| {
+        format!(
+            r#"{{"Loop":"wrap","Frames":[[{first},{ZERO_POSE}],[{d},{ZERO_POSE}],[0.1,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#
+        )
     };
-    let e = parse_err("tiny.txt", &clip("1e-17"));
+    let e = parse_err("late.txt", &clip("1e14", "1e-3"));
     assert!(
-        e.contains("tiny.txt") && e.contains("frame 1, column 0") && e.contains("below f64 resolution"),
+        e.contains("late.txt") && e.contains("frame 1, column 0") && e.contains("below f64 resolution"),
         "{e}"
     );
-    let file = kinematics::ClipFile::parse(&clip("1e-9"), std::path::Path::new("ok.txt"), &skeleton).unwrap();
+    let e = parse_err("tiny.txt", &clip("1.0", "1e-9"));
+    assert!(
+        e.contains("frame 1, column 0") && e.contains("at least 0.0001 s"),
+        "{e}"
+    );
+    let file = kinematics::ClipFile::parse(&clip("1.0", "0.0001"), std::path::Path::new("ok.txt"), &skeleton).unwrap();
     let c = kinematics::Clip::from_file(&file, &skeleton, kinematics::ClipOptions::default());
-    assert!((c.duration_s() - (1.1 + 1e-9)).abs() < 1e-12);
+    assert!((c.duration_s() - (1.1 + 1e-4)).abs() < 1e-12);
     let huge = format!(r#"{{"Loop":"wrap","Frames":[[1e308,{ZERO_POSE}],[1e308,{ZERO_POSE}],[0,{ZERO_POSE}]]}}"#);
     let e = parse_err("huge.txt", &huge);
     assert!(e.contains("frame 1") && e.contains("overflows"), "{e}");

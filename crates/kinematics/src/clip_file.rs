@@ -12,6 +12,11 @@ use serde_json::Value;
 
 use crate::skeleton::{JointKind, Skeleton};
 
+/// The shortest frame a clip may have (s), every frame but the last: 0.1 ms, 10 kHz, well beyond
+/// any capture rate (DeepMimic's clips: 33 ms; BVH import writes at most 1000 Hz). Shorter frames
+/// would put millions of frames in each second of the clip, and time would hardly move.
+pub const MIN_FRAME_DURATION_S: f64 = 1e-4;
+
 /// How a clip continues past its end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -98,8 +103,11 @@ pub enum ClipFileError {
         /// What was found.
         found: String,
     },
-    /// A frame duration that is zero or negative (every frame but the last must move time forward).
-    #[error("{path}: frame {frame}, column 0 (frame duration): expected a positive duration in seconds, found {found}")]
+    /// A frame duration below [`MIN_FRAME_DURATION_S`] (every frame but the last must move time
+    /// forward by at least that), or a negative last one.
+    #[error(
+        "{path}: frame {frame}, column 0 (frame duration): expected a duration of at least {MIN_FRAME_DURATION_S} s (frames of 10 kHz), found {found}"
+    )]
     Duration {
         /// The file.
         path: PathBuf,
@@ -346,7 +354,7 @@ impl ClipFile {
                     }
                 }
             }
-            if f + 1 < frames_json.len() && row[0] <= 0.0 {
+            if f + 1 < frames_json.len() && row[0] < MIN_FRAME_DURATION_S {
                 return Err(ClipFileError::Duration {
                     path: p(),
                     frame: f,

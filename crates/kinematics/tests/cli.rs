@@ -55,3 +55,40 @@ fn check_rejects_a_malformed_clip() {
         "{err}"
     );
 }
+
+#[test]
+fn check_refuses_frames_too_short_to_move_time_and_keeps_a_10_khz_clip() {
+    let dir = std::env::temp_dir().join(format!("mimic-kin-cli-short-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let walk = std::fs::read_to_string(motion("walk")).unwrap();
+    // Every frame of the shipped walk, with its duration replaced (the first number of each row).
+    let with_durations = |d: &str| {
+        walk.lines()
+            .map(|l| match l.trim_start().strip_prefix('[') {
+                Some(rest) if rest.contains(',') => format!("[{d},{}", rest.split_once(',').unwrap().1),
+                _ => l.to_owned(),
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    let check = |name: &str, d: &str| {
+        let file = dir.join(name);
+        std::fs::write(&file, with_durations(d)).unwrap();
+        Command::new(env!("CARGO_BIN_EXE_kinematics"))
+            .arg("check")
+            .arg(&file)
+            .output()
+            .unwrap()
+    };
+    let out = check("tiny.txt", "1e-300");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("tiny.txt") && err.contains("frame 0, column 0") && err.contains("at least 0.0001 s"),
+        "{err}"
+    );
+    // Control: frames of exactly the bound are a clip (39 frames of 0.1 ms).
+    let out = check("fast.txt", "0.0001");
+    assert!(out.status.code() != Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -153,6 +153,7 @@ fn run(cli: Cli, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Resu
             if let Some(threads) = cli.threads {
                 c.threads = threads;
             }
+            c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
             (c, dir.clone(), true)
         }
         None => {

@@ -303,6 +303,9 @@ fn motion_bool_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<reward
     d.deserialize_any(V)
 }
 
+/// The most worker threads per core a configuration may ask for ([`PpoConfig::validate`]).
+pub const MAX_THREADS_PER_CORE: usize = 4;
+
 impl PpoConfig {
     /// The critic's hidden layer sizes: `critic_hidden`, or the actor's `hidden` where it is unset.
     #[must_use]
@@ -357,7 +360,25 @@ impl PpoConfig {
             }
         }
         let positive = "a positive integer";
+        check(
+            "samples",
+            self.samples > 0,
+            "a positive number of samples to train for",
+            self.samples,
+        )?;
         check("num_envs", self.num_envs > 0, positive, self.num_envs)?;
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+        check(
+            "threads",
+            self.threads <= MAX_THREADS_PER_CORE * cores,
+            &format!(
+                "0 (all cores) or at most {} ({MAX_THREADS_PER_CORE} per core on this machine's {cores}): rayon's \
+                 idle workers spin before they sleep, so threads beyond the cores only take turns with the working \
+                 ones (docs/reliability.md)",
+                MAX_THREADS_PER_CORE * cores
+            ),
+            self.threads,
+        )?;
         check("num_steps", self.num_steps > 0, positive, self.num_steps)?;
         check(
             "minibatch_size",

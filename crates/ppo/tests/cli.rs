@@ -33,3 +33,46 @@ fn ppo_started_as_one_of_several_mpi_ranks_refuses_and_names_ppo_mpi() {
     assert!(!err.contains("several ranks") && err.contains("no-such-clip"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_zero_budget_and_far_more_threads_than_cores_are_refused_before_anything_runs() {
+    let dir = temp_dir("cli-refusals");
+    for (args, needle) in [
+        (vec!["--samples", "0"], "samples: expected a positive number"),
+        (
+            vec!["--samples", "4096", "--threads", "999"],
+            "threads: expected 0 (all cores) or at most",
+        ),
+    ] {
+        let out = dir.join("run");
+        let mut all = vec!["--clip", "walk", "--out", out.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let started = std::time::Instant::now();
+        let run = ppo(&all).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+        eprintln!("{args:?} refused in {:.2} s", started.elapsed().as_secs_f64());
+    }
+    // Control: as many threads as the cap allows get past the check (and fail on the clip).
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    let at_cap = (ppo::config::MAX_THREADS_PER_CORE * cores).to_string();
+    let out = dir.join("control");
+    let out = out.to_str().unwrap();
+    let run = ppo(&[
+        "--clip",
+        "no-such-clip",
+        "--samples",
+        "4096",
+        "--threads",
+        &at_cap,
+        "--out",
+        out,
+    ])
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!err.contains("threads:") && err.contains("no-such-clip"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
