@@ -41,6 +41,11 @@ struct Args {
     /// Render one frame into this PNG file and exit (under a display or `xvfb-run`).
     #[arg(long)]
     screenshot: Option<PathBuf>,
+    /// With --screenshot and a policy: save a strip of N pictures of the 3D view instead, the
+    /// policy paused at N times spread over one clip length (the reference beside it, unless
+    /// --ghost says otherwise).
+    #[arg(long, value_name = "N", requires = "screenshot", value_parser = clap::value_parser!(u32).range(1..=32))]
+    filmstrip: Option<u32>,
     /// Play continuously for this many frames, print the frame rate, then exit (or take the
     /// screenshot).
     #[arg(long, value_name = "N")]
@@ -78,7 +83,9 @@ fn main() -> anyhow::Result<()> {
         phase: args.phase,
         runs_root: Some(args.runs_dir),
         no_error_colours: false,
-        ghost: args.ghost,
+        ghost: args
+            .ghost
+            .or(args.filmstrip.map(|_| viewer::policy_mode::GhostDisplay::SideBySide)),
     };
     let app = ViewerApp::new(&options);
     let native = eframe::NativeOptions {
@@ -92,7 +99,10 @@ fn main() -> anyhow::Result<()> {
         return eframe::run_native("mimic viewer", native, Box::new(|_cc| Ok(Box::new(app))))
             .map_err(|e| anyhow::anyhow!("cannot open a window: {e}"));
     }
-    let scripted = ScriptedApp::new(app, args.screenshot.clone(), args.measure_frames.unwrap_or(0));
+    let mut scripted = ScriptedApp::new(app, args.screenshot.clone(), args.measure_frames.unwrap_or(0));
+    if let Some(n) = args.filmstrip {
+        scripted = scripted.with_filmstrip(n);
+    }
     let outcome = scripted.outcome.clone();
     eframe::run_native("mimic viewer", native, Box::new(|_cc| Ok(Box::new(scripted))))
         .map_err(|e| anyhow::anyhow!("cannot open a window (without a display, run under `xvfb-run -a`): {e}"))?;
