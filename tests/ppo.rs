@@ -1240,9 +1240,11 @@ fn the_rollout_forward_is_burns_forward_to_the_bit_after_training() {
 /// it; `--samples` and `--threads` are accepted (the negative control).
 #[test]
 fn resuming_with_a_flag_that_would_change_the_run_is_an_error_naming_it() {
-    use clap::Parser;
-    let parse = |args: &[&str]| ppo::cli::Cli::try_parse_from(args).unwrap();
-    let e = parse(&[
+    let check = |args: &[&str]| {
+        let (cli, matches) = ppo::cli::Cli::parse_from_args(args).unwrap();
+        cli.check_resume_flags(&matches)
+    };
+    let e = check(&[
         "ppo",
         "--resume",
         "runs/x",
@@ -1252,18 +1254,52 @@ fn resuming_with_a_flag_that_would_change_the_run_is_an_error_naming_it() {
         "--actor-lr",
         "1e-4",
     ])
-    .check_resume_flags()
     .unwrap_err()
     .to_string();
     assert!(
         e.contains("--seed") && e.contains("--motion") && e.contains("--actor-lr") && !e.contains("--clip"),
         "{e}"
     );
-    parse(&["ppo", "--resume", "runs/x", "--samples", "9000000", "--threads", "1"])
-        .check_resume_flags()
-        .unwrap();
+    check(&["ppo", "--resume", "runs/x", "--samples", "9000000", "--threads", "1"]).unwrap();
     // Without --resume the same flags configure a new run.
-    parse(&["ppo", "--seed", "3", "--motion"]).check_resume_flags().unwrap();
+    check(&["ppo", "--seed", "3", "--motion"]).unwrap();
+    // Every flag is covered without a list: each one that takes a value, given with --resume, is
+    // named (the hand-kept list this replaced missed some).
+    let command = <ppo::cli::Cli as clap::CommandFactory>::command();
+    for arg in command.get_arguments() {
+        let Some(long) = arg.get_long() else { continue };
+        if [
+            "resume",
+            "samples",
+            "threads",
+            "out",
+            "eval",
+            "episodes",
+            "live",
+            "help",
+            "preset",
+            "reward-preset",
+        ]
+        .contains(&long)
+        {
+            continue;
+        }
+        let flag = format!("--{long}");
+        let takes_value = arg.get_action().takes_values();
+        let mut args = vec!["ppo", "--resume", "runs/x", flag.as_str()];
+        if takes_value {
+            args.push(if long == "hidden" || long == "critic-hidden" {
+                "64"
+            } else {
+                "1"
+            });
+        }
+        let Ok((cli, matches)) = ppo::cli::Cli::parse_from_args(&args) else {
+            continue; // a value this loop cannot guess (an enum): covered by the cases above
+        };
+        let e = cli.check_resume_flags(&matches).unwrap_err().to_string();
+        assert!(e.contains(&flag), "{flag}: {e}");
+    }
 }
 
 /// With `proximal_clip` the ratio is taken against the policy before the update, so an update of a

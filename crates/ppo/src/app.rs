@@ -52,7 +52,7 @@ pub fn main(launcher: &Launcher) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(cli, comm.clone(), launcher) {
+    match run(cli, &matches, comm.clone(), launcher) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if comm.size() > 1 => {
             // The other ranks would wait in their next collective call forever: end the job.
@@ -71,7 +71,7 @@ pub fn main(launcher: &Launcher) -> ExitCode {
     }
 }
 
-fn run(cli: Cli, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Result<()> {
+fn run(cli: Cli, matches: &clap::ArgMatches, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Result<()> {
     if comm.size() > 1 && (cli.command.is_some() || cli.eval.is_some()) {
         anyhow::bail!("under mpirun, ppo only trains: run plot, report, experiment and --eval without mpirun");
     }
@@ -146,7 +146,7 @@ fn run(cli: Cli, comm: Arc<dyn Collective>, launcher: &Launcher) -> anyhow::Resu
         println!("{}", serde_json::to_string_pretty(&e)?);
         return Ok(());
     }
-    cli.check_resume_flags()?;
+    cli.check_resume_flags(matches)?;
     let (config, out, resume) = match &cli.resume {
         Some(dir) => {
             let mut c = resume_config(dir, cli.samples)?;

@@ -275,39 +275,30 @@ impl Cli {
         Ok(c)
     }
 
-    /// With `--resume`, the flags given that would change the run (every one but `--samples`, which
-    /// extends the budget, and `--threads`, which changes no result): an error naming them, since
-    /// a resumed run keeps its saved configuration.
-    pub fn check_resume_flags(&self) -> anyhow::Result<()> {
+    /// With `--resume`, the flags given on the command line that would change the run (every one
+    /// but `--samples`, which extends the budget, and `--threads`, which changes no result): an
+    /// error naming them, since a resumed run keeps its saved configuration. Which flags were
+    /// given comes from clap's `matches` (the ones [`Cli`] was parsed from), so a flag added to
+    /// [`Cli`] is checked without being listed anywhere.
+    pub fn check_resume_flags(&self, matches: &clap::ArgMatches) -> anyhow::Result<()> {
+        /// The flags a resumed run accepts.
+        const KEPT_ON_RESUME: [&str; 3] = ["resume", "samples", "threads"];
         if self.resume.is_none() {
             return Ok(());
         }
-        let given = [
-            ("--clip", self.clip.is_some()),
-            ("--seed", self.seed.is_some()),
-            ("--config", self.config.is_some()),
-            ("--preset", self.preset.is_some()),
-            ("--num-envs", self.num_envs.is_some()),
-            ("--num-steps", self.num_steps.is_some()),
-            ("--overlap", self.overlap.is_some()),
-            ("--flush-subnormals", self.flush_subnormals.is_some()),
-            ("--hidden", self.hidden.is_some()),
-            ("--critic-hidden", self.critic_hidden.is_some()),
-            ("--policy-average", self.policy_average.is_some()),
-            ("--reward-preset", self.reward_preset.is_some()),
-            ("--motion", self.motion),
-            ("--motion-weight", self.motion_weight.is_some()),
-            ("--motion-window", self.motion_window.is_some()),
-            ("--motion-scale", self.motion_scale.is_some()),
-            ("--curriculum", self.curriculum),
-            ("--actor-lr", self.actor_lr.is_some()),
-            ("--critic-lr", self.critic_lr.is_some()),
-            ("--update-epochs", self.update_epochs.is_some()),
-            ("--minibatch-size", self.minibatch_size.is_some()),
-            ("--test-every", self.test_every.is_some()),
-            ("--sim-hz", self.sim_hz.is_some()),
-        ];
-        let changing: Vec<&str> = given.iter().filter(|(_, set)| *set).map(|(name, _)| *name).collect();
+        let command = <Self as clap::CommandFactory>::command();
+        let changing: Vec<String> = command
+            .get_arguments()
+            .filter(|a| !KEPT_ON_RESUME.contains(&a.get_id().as_str()))
+            .filter(|a| {
+                matches.try_get_raw(a.get_id().as_str()).is_ok_and(|v| v.is_some())
+                    && matches.value_source(a.get_id().as_str()) == Some(clap::parser::ValueSource::CommandLine)
+            })
+            .map(|a| {
+                a.get_long()
+                    .map_or_else(|| a.get_id().to_string(), |l| format!("--{l}"))
+            })
+            .collect();
         if changing.is_empty() {
             return Ok(());
         }
@@ -316,6 +307,18 @@ impl Cli {
              (only --samples, to extend the budget, and --threads may be given; start a new run with --out to change settings)",
             changing.join(", ")
         )
+    }
+
+    /// Parses `args` (the program name first) into the flags and clap's matches, which
+    /// [`Cli::check_resume_flags`] reads.
+    pub fn parse_from_args<I, T>(args: I) -> Result<(Cli, clap::ArgMatches), clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let matches = <Self as clap::CommandFactory>::command().try_get_matches_from(args)?;
+        let cli = <Self as clap::FromArgMatches>::from_arg_matches(&matches)?;
+        Ok((cli, matches))
     }
 
     /// The run directory for a new run.

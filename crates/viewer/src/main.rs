@@ -69,6 +69,12 @@ fn parse_size(s: &str) -> anyhow::Result<[f32; 2]> {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let size = parse_size(&args.size)?;
+    if let Some(t) = args.time
+        && !(t.is_finite() && (0.0..=3600.0).contains(&t))
+    {
+        // The policy runs this long before the window opens: a bound on the loop.
+        bail!("--time {t}: expected 0 to 3600 seconds");
+    }
     // With nothing named, open on the shipped walk policy (if this checkout has it), live.
     let policy = args.policy.or_else(|| {
         (args.clip.is_none() && args.run.is_empty() && ppo::run::shipped_policies().iter().any(|p| p == "walk"))

@@ -156,7 +156,8 @@ impl PolicyRunner {
                 let (skeleton, clip) = ppo::run::load_clip(&card.config)?;
                 let description = format!(
                     "{}: policy for {}, seed {}, {} samples, commit {}; evaluated {:.3} over {} episodes, {:.0} % without a fall",
-                    file.display(),
+                    file.file_name()
+                        .map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned()),
                     card.clip,
                     card.seed,
                     card.samples,
