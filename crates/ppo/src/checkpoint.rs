@@ -336,7 +336,24 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
     legacy_config(&mut value);
     let header: Header = serde_json::from_value(value).map_err(|e| corrupt(path, format!("header: {e}")))?;
     let payload = &rest[hlen..];
-    let expected: u64 = header.sections.iter().sum();
+    // The section count, then their total with checked arithmetic, before any slicing: a crafted
+    // header can promise lengths whose sum overflows or runs past the file.
+    let most = 5 + usize::from(header.averaged_policy);
+    if !(most - 1..=most).contains(&header.sections.len()) {
+        return Err(corrupt(
+            path,
+            format!(
+                "expected {} or {most} sections, found {}",
+                most - 1,
+                header.sections.len()
+            ),
+        ));
+    }
+    let expected = header
+        .sections
+        .iter()
+        .try_fold(0_u64, |sum, &len| sum.checked_add(len))
+        .ok_or_else(|| corrupt(path, "the header's section lengths overflow"))?;
     if payload.len() as u64 != expected {
         return Err(corrupt(
             path,
@@ -346,18 +363,13 @@ pub fn read(path: &Path) -> Result<(Header, Vec<Vec<u8>>), CheckpointError> {
     if fnv1a(payload) != header.checksum {
         return Err(corrupt(path, "checksum mismatch: the payload was altered"));
     }
-    let mut sections = Vec::new();
-    let mut at = 0;
+    // Every length fits (their sum is the payload's length), so each slice is in bounds.
+    let mut sections = Vec::with_capacity(header.sections.len());
+    let mut rest = payload;
     for &len in &header.sections {
-        sections.push(payload[at..at + len as usize].to_vec());
-        at += len as usize;
-    }
-    let most = 5 + usize::from(header.averaged_policy);
-    if !(most - 1..=most).contains(&sections.len()) {
-        return Err(corrupt(
-            path,
-            format!("expected {} or {most} sections, found {}", most - 1, sections.len()),
-        ));
+        let (section, tail) = rest.split_at(len as usize);
+        sections.push(section.to_vec());
+        rest = tail;
     }
     Ok((header, sections))
 }
@@ -582,5 +594,53 @@ mod tests {
         let read = |json: &str| as_read(json, "flush_subnormals");
         assert_eq!(read(r#"{"config": {}}"#), Some(false.into()));
         assert_eq!(read(r#"{"config": {"flush_subnormals": true}}"#), Some(true.into()));
+    }
+
+    /// A version-1 file (no trailer) whose header promises `sections` over `payload`.
+    fn crafted(sections: Vec<u64>, payload: &[u8]) -> Vec<u8> {
+        let header = super::Header {
+            config: crate::PpoConfig::default(),
+            samples: 0,
+            iteration: 0,
+            rng_word_pos: "0".into(),
+            shuffle_rng_word_pos: None,
+            env_rng_word_pos: Vec::new(),
+            normalizer: crate::normalizer::Normalizer::new(2, 1, Vec::new()),
+            dims: (2, 1),
+            sections,
+            averaged_policy: false,
+            checksum: super::fnv1a(payload),
+            ranks: None,
+        };
+        let json = serde_json::to_vec(&header).unwrap();
+        let mut out = super::MAGIC_V1.to_vec();
+        out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+        out.extend_from_slice(&json);
+        out.extend_from_slice(payload);
+        out
+    }
+
+    /// Section lengths whose sum overflows, or that are too many, are refused before anything is
+    /// sliced: an error naming the file, not a panic. Control: the same payload split as promised
+    /// reads.
+    #[test]
+    fn crafted_section_lengths_are_errors_not_panics() {
+        let dir = std::env::temp_dir().join(format!("mimic-ckpt-crafted-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("c.mimic");
+        let payload = [1_u8, 2, 3, 4];
+        let read = |bytes: Vec<u8>| {
+            std::fs::write(&path, bytes).unwrap();
+            super::read(&path).map(|(_, s)| s).map_err(|e| e.to_string())
+        };
+        let e = read(crafted(vec![u64::MAX, 5, 0, 0], &payload)).unwrap_err();
+        assert!(e.contains("overflow") && e.contains("c.mimic"), "{e}");
+        let e = read(crafted(vec![1; 9], &payload)).unwrap_err();
+        assert!(e.contains("expected 4 or 5 sections, found 9"), "{e}");
+        let e = read(crafted(vec![4, 4, 0, 0], &payload)).unwrap_err();
+        assert!(e.contains("promises 8"), "{e}");
+        let sections = read(crafted(vec![1, 3, 0, 0], &payload)).unwrap();
+        assert_eq!(sections, [vec![1], vec![2, 3, 4], vec![], vec![]]);
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -82,63 +82,91 @@ const SPLIT_MIN_COLUMNS: usize = 65;
 
 /// `out = x · w` with `x` `[m, k]`, `w` `[k, n]` and `out` `[m, n]`, all row-major and contiguous,
 /// on the calling thread.
+#[allow(unsafe_code)]
 fn matmul(x: &[f32], w: &[f32], out: &mut [f32], m: usize, k: usize, n: usize) {
-    assert!(
-        x.len() == m * k && w.len() == k * n && out.len() == m * n,
-        "matmul shapes"
-    );
-    matmul_columns(x, w, OutPtr(out.as_mut_ptr()), m, k, n, 0..n);
+    // SAFETY: the only call on `out` (borrowed mutably here), so nothing writes it concurrently.
+    unsafe { matmul_columns(x, w, OutPtr::new(out), m, k, n, 0..n) };
 }
 
 /// [`matmul`] as two halves of the columns, the second on another thread of the rayon pool. Each
 /// half is the same gemm call on a column range of `w` and `out` (same `k` blocking, which gemm
 /// chooses from `k` and the cache sizes, not from the width, for widths over 64), so every output
 /// is summed in the same order as in one call.
+#[allow(unsafe_code)]
 fn matmul_split(x: &[f32], w: &[f32], out: &mut [f32], m: usize, k: usize, n: usize) {
-    assert!(
-        x.len() == m * k && w.len() == k * n && out.len() == m * n,
-        "matmul shapes"
-    );
     let half = n / 2;
-    let dst = OutPtr(out.as_mut_ptr());
+    let dst = OutPtr::new(out);
     rayon::join(
-        || matmul_columns(x, w, dst, m, k, n, 0..half),
-        || matmul_columns(x, w, dst, m, k, n, half..n),
+        // SAFETY: the two calls on `dst` write the disjoint column ranges `0..half` and `half..n`,
+        // and `out` stays borrowed by `dst` until both have returned.
+        || unsafe { matmul_columns(x, w, dst, m, k, n, 0..half) },
+        || unsafe { matmul_columns(x, w, dst, m, k, n, half..n) },
     );
 }
 
-/// A pointer to a `[m, n]` output that two threads write disjoint column ranges of.
+/// A `[m, n]` output buffer that two threads write disjoint column ranges of: a slice's pointer
+/// and length, borrowed from the `&mut` slice for `'a` (so it cannot outlive it).
 #[derive(Clone, Copy)]
-struct OutPtr(*mut f32);
+struct OutPtr<'a> {
+    ptr: *mut f32,
+    len: usize,
+    _borrow: std::marker::PhantomData<&'a mut [f32]>,
+}
 
-// SAFETY: an `OutPtr` is only used by `matmul_columns`, and the calls that share one (in
-// `matmul_split`) write disjoint column ranges while `matmul_split` holds the `&mut` it came from.
-#[allow(unsafe_code)]
-unsafe impl Send for OutPtr {}
-#[allow(unsafe_code)]
-unsafe impl Sync for OutPtr {}
+impl<'a> OutPtr<'a> {
+    fn new(out: &'a mut [f32]) -> Self {
+        OutPtr {
+            ptr: out.as_mut_ptr(),
+            len: out.len(),
+            _borrow: std::marker::PhantomData,
+        }
+    }
+}
 
-/// `out[:, cols] = x · w[:, cols]`, with `out` the `[m, n]` buffer at `out` (row-major, contiguous)
-/// and `w` `[k, n]`.
+// SAFETY: an `OutPtr` is only written through by `matmul_columns`, whose contract makes concurrent
+// calls on one buffer write disjoint columns.
 #[allow(unsafe_code)]
-fn matmul_columns(x: &[f32], w: &[f32], out: OutPtr, m: usize, k: usize, n: usize, cols: std::ops::Range<usize>) {
-    assert!(x.len() == m * k && w.len() == k * n && cols.end <= n, "matmul shapes");
+unsafe impl Send for OutPtr<'_> {}
+#[allow(unsafe_code)]
+unsafe impl Sync for OutPtr<'_> {}
+
+/// `out[:, cols] = x · w[:, cols]`, with `out` the `[m, n]` buffer (row-major, contiguous) and `w`
+/// `[k, n]`. Every length is checked (a mismatch panics before anything is written).
+///
+/// # Safety
+/// Calls running at the same time on the same `out` must write disjoint `cols`.
+#[allow(unsafe_code)]
+unsafe fn matmul_columns(
+    x: &[f32],
+    w: &[f32],
+    out: OutPtr<'_>,
+    m: usize,
+    k: usize,
+    n: usize,
+    cols: std::ops::Range<usize>,
+) {
+    let fits = |a: usize, b: usize, len: usize| a.checked_mul(b) == Some(len);
+    assert!(
+        fits(m, k, x.len()) && fits(k, n, w.len()) && fits(m, n, out.len) && cols.start <= cols.end && cols.end <= n,
+        "matmul shapes"
+    );
     if m == 0 || cols.is_empty() {
         return;
     }
     let (k_i, n_i) = (k as isize, n as isize);
-    // SAFETY: `x` holds m·k floats and `w` k·n (asserted above), and the buffer behind `out` m·n
-    // (its callers pass a slice of that length). Element (i, j) of the product, for j in `cols`, is
-    // read from row i of `x`, column j of `w` and written at out[i·n + j], all inside those bounds
-    // (row stride = width, column stride 1). `out` overlaps neither input (it comes from a `&mut`),
-    // and concurrent calls on one buffer write disjoint columns. With `read_dst = false` gemm writes
-    // the outputs without reading them.
+    // SAFETY: `x` holds m·k floats, `w` k·n and the buffer behind `out` m·n (all checked above; the
+    // buffer's pointer and length come from one `&mut` slice, still borrowed). Element (i, j) of the
+    // product, for j in `cols`, is read from row i of `x`, column j of `w` and written at
+    // out[i·n + j], all inside those bounds (row stride = width, column stride 1). `out` overlaps
+    // neither input (it comes from a `&mut`), and concurrent calls on one buffer write disjoint
+    // columns (this function's contract). With `read_dst = false` gemm writes the outputs without
+    // reading them.
     unsafe {
         gemm::gemm(
             m,
             cols.len(),
             k,
-            out.0.add(cols.start),
+            out.ptr.add(cols.start),
             1,
             n_i,
             false,
