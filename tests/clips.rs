@@ -329,3 +329,24 @@ fn checker_reports_drift_penetration_and_irregular_frames() {
     let smooth = kinematics::check_clip(&ClipFile::parse(&text, "s.txt".as_ref(), &s).unwrap(), &s);
     assert!(smooth.loop_closes_smoothly, "{:?}", smooth.warnings);
 }
+
+/// Pose values far beyond any motion (a root 20 km away, a rotation component of 1e300 whose norm
+/// overflows) made NaN observations once a clip reached the environment (found by
+/// `fuzz_clip_files_through_reset_and_steps`); they are parse errors naming frame and column. A root
+/// 9 km away and a rotation stored at 5000 times unit length still load (the control).
+#[test]
+fn pose_values_beyond_any_motion_are_rejected_and_named() {
+    let frames = |first: &str| format!(r#"{{"Loop":"wrap","Frames":[[0.1,{first}],[0.1,{ZERO_POSE}]]}}"#);
+    let far = ZERO_POSE.replacen("0,0.9,0", "20000,0.9,0", 1);
+    let e = parse_err("far.txt", &frames(&far));
+    assert!(
+        e.contains("frame 0, column 1 (root position x)") && e.contains("±10000"),
+        "{e}"
+    );
+    let huge = ZERO_POSE.replacen("0,0.9,0, 1,0,0,0", "0,0.9,0, 1e300,0,0,0", 1);
+    let e = parse_err("huge.txt", &frames(&huge));
+    assert!(e.contains("frame 0, column 4 (root rotation w)"), "{e}");
+    let skeleton = humanoid3d();
+    let near = ZERO_POSE.replacen("0,0.9,0, 1,0,0,0", "9000,0.9,0, 5000,0,0,0", 1);
+    assert!(ClipFile::parse(&frames(&near), std::path::Path::new("near.txt"), &skeleton).is_ok());
+}

@@ -257,6 +257,53 @@ fn fuzz_clip_files() {
     }));
 }
 
+/// Clip files all the way into an episode: parse, build the imitation environment (the motion term
+/// on, so reset also samples the clip's past), reset at 0.37 of the clip and take three control
+/// steps with the zero action. A clip that parses must never hang, panic or blow up the heap in
+/// the environment (issue #33: a clip of 1e-300 s frames passed the checker and spun `ppo --clip`).
+#[test]
+fn fuzz_clip_files_through_reset_and_steps() {
+    let skeleton = std::sync::Arc::new(kinematics::humanoid3d());
+    let corpus: Vec<Vec<u8>> = ["walk", "jump", "spinkick", "backflip", "kick"]
+        .iter()
+        .map(|n| read(&motion(n)))
+        .collect();
+    let path = Path::new("fuzz.txt");
+    let config = sim::EnvConfig {
+        reward: reward::RewardConfig {
+            motion: reward::MotionEncodingConfig::default().with_enabled(true),
+            ..reward::RewardConfig::default()
+        },
+        ..sim::EnvConfig::default()
+    };
+    report(fuzz("clip-episode", &corpus, execs(), SMALL_HEAP, &|bytes| {
+        let text = String::from_utf8_lossy(bytes);
+        let Ok(file) = kinematics::ClipFile::parse(&text, path, &skeleton) else {
+            return false;
+        };
+        let clip = std::sync::Arc::new(kinematics::Clip::from_file(
+            &file,
+            &skeleton,
+            kinematics::ClipOptions::default(),
+        ));
+        let Ok(mut env) = sim::ImitationEnv::new(skeleton.clone(), clip.clone(), config.clone(), 0, 0) else {
+            return false;
+        };
+        let mut obs = vec![0.0; env.observation_len()];
+        env.reset_at(0.37 * clip.duration_s(), &mut obs);
+        let action = vec![0.0; env.action_len()];
+        for _ in 0..3 {
+            match env.step(&action, &mut obs) {
+                Ok(r) if r.outcome.is_done() => break,
+                Ok(_) => {}
+                Err(_) => return false,
+            }
+        }
+        assert!(obs.iter().all(|v| v.is_finite()), "a non-finite observation");
+        true
+    }));
+}
+
 /// A BVH file cut to its hierarchy and first `frames` frames.
 fn bvh_excerpt(text: &str, frames: usize) -> Vec<u8> {
     let motion = text.find("MOTION").expect("a BVH file");

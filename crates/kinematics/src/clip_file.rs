@@ -17,6 +17,10 @@ use crate::skeleton::{JointKind, Skeleton};
 /// would put millions of frames in each second of the clip, and time would hardly move.
 pub const MIN_FRAME_DURATION_S: f64 = 1e-4;
 
+/// The largest magnitude of a pose value (root position in m, rotations' components, joint angles
+/// in rad) a clip may hold: 10 km, as BVH import's bound on the hips.
+pub const MAX_POSE_VALUE: f64 = 1e4;
+
 /// How a clip continues past its end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -103,6 +107,23 @@ pub enum ClipFileError {
         /// What was found.
         found: String,
     },
+    /// A pose value beyond [`MAX_POSE_VALUE`] in magnitude: no motion puts its root 10 km away or
+    /// turns a joint by 10,000 rad, and such values overflow the velocities and the physics.
+    #[error(
+        "{path}: frame {frame}, column {column} ({meaning}): expected a number within ±{MAX_POSE_VALUE} (metres for the root position, radians for angles), found {found:e}"
+    )]
+    OutOfRange {
+        /// The file.
+        path: PathBuf,
+        /// Frame index.
+        frame: usize,
+        /// Column index (1 = root position x).
+        column: usize,
+        /// What the column holds.
+        meaning: String,
+        /// The value.
+        found: f64,
+    },
     /// A frame duration below [`MIN_FRAME_DURATION_S`] (every frame but the last must move time
     /// forward by at least that), or a negative last one.
     #[error(
@@ -133,7 +154,7 @@ pub enum ClipFileError {
         /// What went wrong.
         what: &'static str,
     },
-    /// A quaternion whose four numbers are all (nearly) zero.
+    /// A quaternion whose four numbers are all (nearly) zero, or so large that its norm overflows.
     #[error("{path}: frame {frame}, columns {column}..{} ({meaning}): quaternion has norm {norm}, cannot be normalised", column + 3)]
     ZeroQuaternion {
         /// The file.
@@ -342,6 +363,15 @@ impl ClipFile {
             let mut row = Vec::with_capacity(width);
             for (c, v) in values.iter().enumerate() {
                 match v.as_f64() {
+                    Some(x) if x.is_finite() && c > 0 && x.abs() > MAX_POSE_VALUE => {
+                        return Err(ClipFileError::OutOfRange {
+                            path: p(),
+                            frame: f,
+                            column: c,
+                            meaning: column_meaning(skeleton, c),
+                            found: x,
+                        });
+                    }
                     Some(x) if x.is_finite() => row.push(x),
                     _ => {
                         return Err(ClipFileError::NotFinite {
@@ -390,7 +420,7 @@ impl ClipFile {
             }
             for (c, meaning) in quaternion_columns(skeleton) {
                 let norm = row[c..c + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
-                if norm < 1e-6 {
+                if !(norm >= 1e-6 && norm.is_finite()) {
                     return Err(ClipFileError::ZeroQuaternion {
                         path: p(),
                         frame: f,
