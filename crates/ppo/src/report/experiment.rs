@@ -39,7 +39,12 @@ pub fn write_report(dir: &Path) -> Result<ReportSummary, ReportError> {
     }
     let report = dir.join("report.md");
     let summary = ReportSummary { spec, clips, report };
-    std::fs::write(&summary.report, markdown::render(&summary)).map_err(|source| ReportError::Io {
+    let mut text = markdown::render(&summary);
+    if let Some(reference) = super::reference::read(dir)? {
+        text += "\n";
+        text += &super::reference::render(&summary, &reference, dir)?;
+    }
+    std::fs::write(&summary.report, text).map_err(|source| ReportError::Io {
         path: summary.report.clone(),
         source,
     })?;
@@ -115,6 +120,10 @@ fn write_pictures(
     arms: &[ArmSummary],
 ) -> Result<Vec<PathBuf>, ReportError> {
     let mut written = Vec::new();
+    if arms.iter().all(|a| a.runs.is_empty()) {
+        // Nothing trained yet: no empty pictures.
+        return Ok(written);
+    }
     for (wall, suffix) in [(false, "samples"), (true, "wall")] {
         let fig = figure(spec, clip, arms, wall);
         let stem = format!("{clip}-test-return-{suffix}");

@@ -13,6 +13,9 @@
 //!   over seeds, per non-baseline arm a [`Comparison`] with the baseline, written to `DIR/report.md`
 //!   with learning-curve pictures as SVG and PNG (rasterised here, text in an embedded 5 × 7 font).
 //!
+//! - [`reference`]: `DIR/reference.toml`, published results (DeepMimic's Table 2) that the report
+//!   sets the baseline arm's final evaluations against.
+//!
 //! Not for: running the experiment (the runner writes the directory) or single-run plots
 //! ([`metrics::svg_plot`](crate::metrics::svg_plot)).
 
@@ -36,6 +39,7 @@ mod font;
 mod markdown;
 mod plot;
 mod raster;
+pub mod reference;
 mod run;
 mod spec;
 mod summary;
