@@ -642,7 +642,7 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
     let csv = dir.join("metrics.csv");
     let row = |v: f64| vec![v; COLUMNS.len()];
     let mut w = MetricsWriter::open(&dir).unwrap();
-    w.write(&row(1.0)).unwrap();
+    w.write_values(&row(1.0)).unwrap();
     drop(w);
     // A run killed in the middle of a row.
     let mut text = std::fs::read_to_string(&csv).unwrap();
@@ -651,7 +651,7 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
     // While it is being written, readers skip the unfinished line.
     assert_eq!(MetricsTable::read(&csv).unwrap().rows.len(), 1);
     let mut w = MetricsWriter::open(&dir).unwrap();
-    w.write(&row(3.0)).unwrap();
+    w.write_values(&row(3.0)).unwrap();
     let t = MetricsTable::read(&csv).unwrap();
     assert_eq!(t.rows, vec![row(1.0), row(3.0)]);
     std::fs::write(&csv, "iteration,samples\n1,2\n").unwrap();
@@ -669,7 +669,7 @@ fn resuming_metrics_drops_a_half_written_row_and_refuses_another_versions_file()
         let old_row = vec!["1"; before.len()].join(",");
         std::fs::write(&csv, format!("{}\n{old_row}\n2,81", before.join(","))).unwrap();
         let mut w = MetricsWriter::open(&dir).unwrap();
-        w.write(&row(3.0)).unwrap();
+        w.write_values(&row(3.0)).unwrap();
         let t = MetricsTable::read(&csv).unwrap();
         assert_eq!(t.columns, COLUMNS);
         assert_eq!(t.rows.len(), 2);
@@ -1055,7 +1055,7 @@ fn sequential_training_reproduces_the_recorded_walk_experiment_to_the_bit() {
                 ("mean_reward", s.mean_reward),
                 ("policy_loss", s.policy_loss),
                 ("value_loss", s.value_loss),
-                ("pose", s.reward_terms[0]),
+                ("pose", s.reward_terms.pose),
                 ("segments", s.segments as f32),
             ] {
                 let (got, want) = (f64::from(got), column(&header, row, name));

@@ -52,6 +52,63 @@ pub struct EpisodeStats {
     pub end: SegmentEnd,
 }
 
+/// Mean reward terms over a stretch of steps: DeepMimic's five and the motion term, each `NaN`
+/// where it was never computed (the motion term while it is off).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct TermMeans {
+    /// Pose term.
+    pub pose: f32,
+    /// Velocity term.
+    pub velocity: f32,
+    /// End-effector term.
+    pub end_effector: f32,
+    /// Root term.
+    pub root: f32,
+    /// Centre-of-mass term.
+    pub com: f32,
+    /// Motion-encoding term.
+    pub motion: f32,
+}
+
+impl Default for TermMeans {
+    /// No term computed.
+    fn default() -> Self {
+        TermMeans::NAN
+    }
+}
+
+impl TermMeans {
+    /// No term computed.
+    pub const NAN: TermMeans = TermMeans::from_array([f32::NAN; 6]);
+
+    /// The terms in the order pose, velocity, end effector, root, COM, motion (a checkpoint's
+    /// pending rollout stores them so).
+    #[must_use]
+    pub const fn to_array(self) -> [f32; 6] {
+        [
+            self.pose,
+            self.velocity,
+            self.end_effector,
+            self.root,
+            self.com,
+            self.motion,
+        ]
+    }
+
+    /// From [`TermMeans::to_array`]'s order.
+    #[must_use]
+    pub const fn from_array(t: [f32; 6]) -> TermMeans {
+        TermMeans {
+            pose: t[0],
+            velocity: t[1],
+            end_effector: t[2],
+            root: t[3],
+            com: t[4],
+            motion: t[5],
+        }
+    }
+}
+
 /// N environments stepped together with flat `[num_envs, …]` buffers.
 pub trait VecEnvironment: Send {
     /// Number of environments.
@@ -89,7 +146,7 @@ pub trait VecEnvironment: Send {
     fn set_rng_positions(&mut self, positions: &[u128]);
     /// Mean reward terms (pose, velocity, end effector, root, COM, motion) since the last call, for
     /// environments that report them.
-    fn drain_reward_terms(&mut self) -> Option<[f32; 6]> {
+    fn drain_reward_terms(&mut self) -> Option<TermMeans> {
         None
     }
     /// Sets every environment's episode time limit (s), for a curriculum.
@@ -243,7 +300,7 @@ impl VecEnvironment for ImitationVecEnv {
             e.set_rng_word_pos(p);
         }
     }
-    fn drain_reward_terms(&mut self) -> Option<[f32; 6]> {
+    fn drain_reward_terms(&mut self) -> Option<TermMeans> {
         let mut out = [f32::NAN; 6];
         for ((o, &sum), &count) in out.iter_mut().zip(&self.term_sums).zip(&self.term_count) {
             if count > 0 {
@@ -252,7 +309,7 @@ impl VecEnvironment for ImitationVecEnv {
         }
         self.term_sums = [0.0; 6];
         self.term_count = [0; 6];
-        Some(out)
+        Some(TermMeans::from_array(out))
     }
     fn set_time_limit_s(&mut self, limit_s: f64) {
         for e in self.inner.envs_mut() {

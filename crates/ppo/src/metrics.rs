@@ -3,45 +3,110 @@
 use std::io::Write;
 use std::path::Path;
 
-/// Columns of `metrics.csv`, in order.
-pub const COLUMNS: &[&str] = &[
-    "iteration",
-    "samples",
-    "wall_s",
-    "samples_per_s",
-    "train_return",
-    "test_return",
-    "normalized_test_return",
-    "normalized_test_return_sd",
-    "normalized_test_return_min",
-    "test_no_fall_fraction",
-    "segments",
-    "episode_length",
-    "survival_s",
-    "fall_fraction",
-    "diverged_fraction",
-    "clip_end_fraction",
-    "time_limit_fraction",
-    "truncated_fraction",
-    "mean_reward",
-    "pose",
-    "velocity",
-    "end_effector",
-    "root",
-    "com",
-    "motion",
-    "policy_loss",
-    "value_loss",
-    "approx_kl",
-    "clip_fraction",
-    "action_std",
-    "sim_s",
-    "inference_s",
-    "learn_s",
-    "behaviour_weight",
-    "behaviour_truncated",
-    "live_normalized_test_return",
-];
+/// Defines [`MetricsRow`], one field per column, and [`COLUMNS`] from the same list, so a column's
+/// name and the value written under it cannot drift apart.
+macro_rules! metrics_columns {
+    ($( $(#[doc = $doc:literal])+ $field:ident, )*) => {
+        /// One row of `metrics.csv`: a field per column, named as the column (`NaN` is written as an
+        /// empty cell). `docs/training.md` describes every column.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct MetricsRow {
+            $( $(#[doc = $doc])+ pub $field: f64, )*
+        }
+
+        /// Columns of `metrics.csv`, in order: [`MetricsRow`]'s fields.
+        pub const COLUMNS: &[&str] = &[$( stringify!($field) ),*];
+
+        impl MetricsRow {
+            /// The values in [`COLUMNS`] order.
+            #[must_use]
+            pub fn values(&self) -> Vec<f64> {
+                vec![$( self.$field ),*]
+            }
+
+            /// A row of `NaN`s (every cell empty), to fill in by name.
+            #[must_use]
+            pub fn empty() -> MetricsRow {
+                MetricsRow { $( $field: f64::NAN, )* }
+            }
+        }
+    };
+}
+
+metrics_columns! {
+    /// Iterations so far.
+    iteration,
+    /// Samples (control steps) so far.
+    samples,
+    /// Wall time since the run started, across resumes (s).
+    wall_s,
+    /// Samples per second in this session.
+    samples_per_s,
+    /// Mean return of the iteration's training segments.
+    train_return,
+    /// Mean return of this iteration's periodic test (empty when none ran).
+    test_return,
+    /// Mean normalised return of the test.
+    normalized_test_return,
+    /// Standard deviation of the test episodes' normalised returns.
+    normalized_test_return_sd,
+    /// Lowest normalised return of a test episode.
+    normalized_test_return_min,
+    /// Fraction of test episodes without a fall.
+    test_no_fall_fraction,
+    /// Training segments in the iteration.
+    segments,
+    /// Mean segment length (control steps).
+    episode_length,
+    /// Mean segment length (s).
+    survival_s,
+    /// Fraction of segments that ended in a fall.
+    fall_fraction,
+    /// Fraction that diverged.
+    diverged_fraction,
+    /// Fraction that reached a one-shot clip's end.
+    clip_end_fraction,
+    /// Fraction that hit the time limit.
+    time_limit_fraction,
+    /// Fraction still running when the rollout ended.
+    truncated_fraction,
+    /// Mean reward per step.
+    mean_reward,
+    /// Mean pose term.
+    pose,
+    /// Mean velocity term.
+    velocity,
+    /// Mean end-effector term.
+    end_effector,
+    /// Mean root term.
+    root,
+    /// Mean centre-of-mass term.
+    com,
+    /// Mean motion term (empty while off).
+    motion,
+    /// PPO surrogate loss.
+    policy_loss,
+    /// Value loss.
+    value_loss,
+    /// Approximate KL between the policies before and after the update.
+    approx_kl,
+    /// Fraction of samples whose ratio was clipped.
+    clip_fraction,
+    /// The policy's action standard deviation.
+    action_std,
+    /// Seconds simulating.
+    sim_s,
+    /// Seconds in the rollout's policy forward.
+    inference_s,
+    /// Seconds learning.
+    learn_s,
+    /// Mean behaviour weight of the decoupled objective (overlap).
+    behaviour_weight,
+    /// Fraction of behaviour weights truncated.
+    behaviour_truncated,
+    /// The live policy's normalised test return, with an averaged policy.
+    live_normalized_test_return,
+}
 
 /// The columns of [`COLUMNS`] that measure time: they differ between any two processes that train
 /// the same run, so comparisons of runs (repeats, resumes, ranks) leave them out.
@@ -105,9 +170,24 @@ impl MetricsWriter {
         Self::open(dir)
     }
 
-    /// Writes one row (values in [`COLUMNS`] order; `NaN` is written empty) and flushes.
-    pub fn write(&mut self, values: &[f64]) -> std::io::Result<()> {
-        debug_assert_eq!(values.len(), COLUMNS.len());
+    /// Writes one row (`NaN` is written empty) and flushes.
+    pub fn write(&mut self, row: &MetricsRow) -> std::io::Result<()> {
+        self.write_values(&row.values())
+    }
+
+    /// Writes one row of values in [`COLUMNS`] order (`NaN` is written empty) and flushes; an error
+    /// when there are not as many values as columns.
+    pub fn write_values(&mut self, values: &[f64]) -> std::io::Result<()> {
+        if values.len() != COLUMNS.len() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!(
+                    "{} values for the {} columns of metrics.csv",
+                    values.len(),
+                    COLUMNS.len()
+                ),
+            ));
+        }
         let row: Vec<String> = values
             .iter()
             .map(|v| if v.is_finite() { format!("{v}") } else { String::new() })
@@ -355,4 +435,45 @@ fn human(x: f64) -> String {
 
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A row written by field name reads back under the column of that name: the header and the
+    /// values come from one list. Control: a row of the wrong width is refused, not written.
+    #[test]
+    fn a_row_written_by_field_name_reads_back_under_that_column() {
+        let dir = std::env::temp_dir().join(format!("mimic-metrics-row-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let _ = std::fs::remove_file(dir.join("metrics.csv"));
+        let mut w = MetricsWriter::open(&dir).unwrap();
+        let row = MetricsRow {
+            iteration: 7.0,
+            samples: 14336.0,
+            fall_fraction: 0.25,
+            pose: 0.5,
+            live_normalized_test_return: 0.75,
+            ..MetricsRow::empty()
+        };
+        w.write(&row).unwrap();
+        let t = MetricsTable::read(&dir.join("metrics.csv")).unwrap();
+        assert_eq!(t.columns, COLUMNS);
+        let at = |name: &str| t.rows[0][t.columns.iter().position(|c| c == name).unwrap()];
+        assert_eq!(
+            [
+                at("iteration"),
+                at("samples"),
+                at("fall_fraction"),
+                at("pose"),
+                at("live_normalized_test_return")
+            ],
+            [7.0, 14336.0, 0.25, 0.5, 0.75]
+        );
+        assert!(at("velocity").is_nan() && at("test_return").is_nan());
+        assert!(w.write_values(&[1.0; 3]).is_err());
+        assert_eq!(MetricsTable::read(&dir.join("metrics.csv")).unwrap().rows.len(), 1);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

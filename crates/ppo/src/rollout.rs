@@ -50,7 +50,7 @@ pub struct Rollout {
     /// Every training segment of the rollout: episodes that ended in it, then those still running.
     pub segments: Vec<EpisodeStats>,
     /// Mean reward terms (pose, velocity, end effector, root, COM, motion), NaN where not reported.
-    pub reward_terms: [f32; 6],
+    pub reward_terms: crate::envs::TermMeans,
     /// Mean standard deviation of the behaviour policy (normalised action units).
     pub action_std: f32,
     /// Seconds spent stepping the environments.
@@ -111,7 +111,7 @@ pub fn collect<E: VecEnvironment>(
         bootstrap_at: Vec::new(),
         bootstrap_obs: Vec::new(),
         segments: Vec::new(),
-        reward_terms: [f32::NAN; 6],
+        reward_terms: crate::envs::TermMeans::NAN,
         action_std: std.iter().sum::<f32>() / d_act.max(1) as f32,
         sim_s: 0.0,
         inference_s: 0.0,
@@ -163,7 +163,7 @@ pub fn collect<E: VecEnvironment>(
     normalizer.apply(&mut r.bootstrap_obs);
     r.segments = envs.drain_episodes();
     r.segments.extend(envs.close_segments());
-    r.reward_terms = envs.drain_reward_terms().unwrap_or([f32::NAN; 6]);
+    r.reward_terms = envs.drain_reward_terms().unwrap_or(crate::envs::TermMeans::NAN);
     Ok((r, obs_raw))
 }
 
@@ -219,7 +219,7 @@ impl Rollout {
             out.extend_from_slice(&(s.length as u64).to_le_bytes());
             out.push(segment_code(s.end));
         }
-        floats(&mut out, &self.reward_terms);
+        floats(&mut out, &self.reward_terms.to_array());
         out.extend_from_slice(&self.action_std.to_le_bytes());
         out.extend_from_slice(&self.sim_s.to_le_bytes());
         out.extend_from_slice(&self.inference_s.to_le_bytes());
@@ -293,7 +293,7 @@ impl Rollout {
             bootstrap_at,
             bootstrap_obs,
             segments,
-            reward_terms: terms.try_into().expect("6 terms"),
+            reward_terms: crate::envs::TermMeans::from_array(terms.try_into().expect("6 terms")),
             action_std,
             sim_s,
             inference_s,
@@ -403,7 +403,7 @@ mod tests {
                     end: SegmentEnd::Truncated,
                 },
             ],
-            reward_terms: [0.1, 0.2, 0.3, 0.4, 0.5, f32::NAN],
+            reward_terms: crate::envs::TermMeans::from_array([0.1, 0.2, 0.3, 0.4, 0.5, f32::NAN]),
             action_std: 0.05,
             sim_s: 0.25,
             inference_s: 0.125,
@@ -415,10 +415,13 @@ mod tests {
         let r = sample();
         let back = Rollout::from_bytes(&r.to_bytes()).unwrap();
         // NaN ≠ NaN, so compare the terms by bits and the rest structurally.
-        assert_eq!(back.reward_terms.map(f32::to_bits), r.reward_terms.map(f32::to_bits));
+        assert_eq!(
+            back.reward_terms.to_array().map(f32::to_bits),
+            r.reward_terms.to_array().map(f32::to_bits)
+        );
         let (mut a, mut b) = (back, r);
-        a.reward_terms = [0.0; 6];
-        b.reward_terms = [0.0; 6];
+        a.reward_terms = crate::envs::TermMeans::from_array([0.0; 6]);
+        b.reward_terms = crate::envs::TermMeans::from_array([0.0; 6]);
         assert_eq!(a, b);
     }
 

@@ -16,7 +16,7 @@ use crate::collective::{Collective, Single, rank_seed};
 use crate::config::PpoConfig;
 use crate::envs::{ImitationVecEnv, VecEnvironment};
 use crate::evaluate::{Evaluation, evaluate};
-use crate::metrics::{COLUMNS, MetricsWriter, read_column, svg_plot};
+use crate::metrics::{MetricsRow, MetricsWriter, read_column, svg_plot};
 use crate::policy_file::{PolicyCard, PolicyFile};
 use crate::ranks::RanksLog;
 use crate::train::{MeanPolicy, Trainer};
@@ -348,45 +348,45 @@ fn train_ranks(
         let session_s = started.elapsed().as_secs_f64();
         let wall = wall_offset + session_s;
         let sps = (trainer.samples - start_samples) as f64 / session_s.max(1e-9);
-        let row = [
-            s.iteration as f64,
-            s.samples as f64,
-            wall,
-            sps,
-            f64::from(s.train_return),
-            test[0],
-            test[1],
-            test[2],
-            test[3],
-            test[4],
-            s.segments as f64,
-            f64::from(s.episode_length),
-            f64::from(s.survival_s),
-            f64::from(s.fall_fraction),
-            f64::from(s.diverged_fraction),
-            f64::from(s.clip_end_fraction),
-            f64::from(s.time_limit_fraction),
-            f64::from(s.truncated_fraction),
-            f64::from(s.mean_reward),
-            f64::from(terms[0]),
-            f64::from(terms[1]),
-            f64::from(terms[2]),
-            f64::from(terms[3]),
-            f64::from(terms[4]),
-            f64::from(terms[5]),
-            f64::from(s.policy_loss),
-            f64::from(s.value_loss),
-            f64::from(s.approx_kl),
-            f64::from(s.clip_fraction),
-            f64::from(s.action_std),
-            s.sim_s,
-            s.inference_s,
-            s.learn_s,
-            f64::from(s.behaviour_weight),
-            f64::from(s.behaviour_truncated),
-            live_test,
-        ];
-        assert_eq!(row.len(), COLUMNS.len(), "a metrics row per column");
+        let f = f64::from;
+        let row = MetricsRow {
+            iteration: s.iteration as f64,
+            samples: s.samples as f64,
+            wall_s: wall,
+            samples_per_s: sps,
+            train_return: f(s.train_return),
+            test_return: test[0],
+            normalized_test_return: test[1],
+            normalized_test_return_sd: test[2],
+            normalized_test_return_min: test[3],
+            test_no_fall_fraction: test[4],
+            segments: s.segments as f64,
+            episode_length: f(s.episode_length),
+            survival_s: f(s.survival_s),
+            fall_fraction: f(s.fall_fraction),
+            diverged_fraction: f(s.diverged_fraction),
+            clip_end_fraction: f(s.clip_end_fraction),
+            time_limit_fraction: f(s.time_limit_fraction),
+            truncated_fraction: f(s.truncated_fraction),
+            mean_reward: f(s.mean_reward),
+            pose: f(terms.pose),
+            velocity: f(terms.velocity),
+            end_effector: f(terms.end_effector),
+            root: f(terms.root),
+            com: f(terms.com),
+            motion: f(terms.motion),
+            policy_loss: f(s.policy_loss),
+            value_loss: f(s.value_loss),
+            approx_kl: f(s.approx_kl),
+            clip_fraction: f(s.clip_fraction),
+            action_std: f(s.action_std),
+            sim_s: s.sim_s,
+            inference_s: s.inference_s,
+            learn_s: s.learn_s,
+            behaviour_weight: f(s.behaviour_weight),
+            behaviour_truncated: f(s.behaviour_truncated),
+            live_normalized_test_return: live_test,
+        };
         if let Some(m) = &mut metrics {
             m.write(&row)?;
         }

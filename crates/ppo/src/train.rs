@@ -64,7 +64,7 @@ pub struct IterationStats {
     /// Mean reward terms (pose, velocity, end effector, root, COM, motion), NaN where the
     /// environments do not report them.
     #[serde(skip)]
-    pub reward_terms: [f32; 6],
+    pub reward_terms: crate::envs::TermMeans,
     /// Mean policy loss over minibatches.
     pub policy_loss: f32,
     /// Mean value loss over minibatches.
@@ -348,7 +348,7 @@ impl<E: VecEnvironment> Trainer<E> {
         }
         let segs = &rollout.segments;
         let count = |end: SegmentEnd| segs.iter().filter(|e| e.end == end).count() as f64;
-        let t = s.reward_terms.map(f64::from);
+        let t = s.reward_terms.to_array().map(f64::from);
         let mut v = [
             segs.len() as f64,
             segs.iter().map(|e| f64::from(e.return_)).sum(),
@@ -394,14 +394,14 @@ impl<E: VecEnvironment> Trainer<E> {
             time_limit_fraction: per_segment(v[6]),
             truncated_fraction: per_segment(v[7]),
             mean_reward: (v[8] / v[9].max(1.0)) as f32,
-            reward_terms: [
+            reward_terms: crate::envs::TermMeans::from_array([
                 per_rank(v[10]),
                 per_rank(v[11]),
                 per_rank(v[12]),
                 per_rank(v[13]),
                 per_rank(v[14]),
                 per_rank(v[15]),
-            ],
+            ]),
             policy_loss: per_rank(v[16]),
             value_loss: per_rank(v[17]),
             approx_kl: per_rank(v[18]),
