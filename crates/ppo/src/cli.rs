@@ -85,7 +85,7 @@ pub struct Cli {
     pub critic_hidden: Option<Vec<usize>>,
     /// Reward preset.
     #[arg(long, value_enum)]
-    pub reward_preset: Option<PresetArg>,
+    pub reward_preset: Option<reward::Preset>,
     /// Add the motion-encoding term to the reward (other settings in the `[motion]` table of
     /// `--config`).
     #[arg(long)]
@@ -121,15 +121,6 @@ pub struct Cli {
     /// go in the `[sim]` table of `--config`.
     #[arg(long)]
     pub sim_hz: Option<f64>,
-}
-
-/// Reward presets.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum PresetArg {
-    /// DeepMimic 2018 code.
-    Code,
-    /// The paper's formula.
-    Paper,
 }
 
 /// Subcommands.
@@ -247,10 +238,7 @@ impl Cli {
             c.critic_hidden = Some(layers.clone());
         }
         if let Some(p) = self.reward_preset {
-            c.reward_preset = match p {
-                PresetArg::Code => "code".into(),
-                PresetArg::Paper => "paper".into(),
-            };
+            c.reward_preset = p;
         }
         if let Some(hz) = self.sim_hz {
             c.sim.sim_hz = hz;

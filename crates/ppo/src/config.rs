@@ -115,7 +115,7 @@ pub struct PpoConfig {
     #[serde(deserialize_with = "motion_bool_or_table")]
     pub motion: reward::MotionEncodingConfig,
     /// Reward preset: `code` (DeepMimic 2018 code) or `paper`.
-    pub reward_preset: String,
+    pub reward_preset: reward::Preset,
     /// Write a checkpoint every this many iterations (and at the end). Default 20: every 41k samples.
     pub checkpoint_every: usize,
     /// Run deterministic test episodes every this many iterations (0 = never during training).
@@ -192,7 +192,7 @@ impl Default for PpoConfig {
             curriculum: false,
             curriculum_samples: 32_000_000,
             motion: reward::MotionEncodingConfig::default(),
-            reward_preset: "code".into(),
+            reward_preset: reward::Preset::DeepMimic2018Code,
             checkpoint_every: 20,
             test_every: 40,
             test_episodes: 8,
@@ -501,12 +501,6 @@ impl PpoConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("{name}: expected a finite non-negative number, found {v}"));
             }
-        }
-        if !["code", "paper"].contains(&self.reward_preset.as_str()) {
-            return Err(format!(
-                "reward_preset: expected \"code\" or \"paper\", found {:?}",
-                self.reward_preset
-            ));
         }
         Ok(())
     }

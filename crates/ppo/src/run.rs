@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
-use reward::{Preset, RewardConfig};
+use reward::RewardConfig;
 use sim::{EnvConfig, observation_len};
 
 use crate::checkpoint;
@@ -74,11 +74,7 @@ pub fn resolve_clip(name_or_path: &str) -> anyhow::Result<PathBuf> {
 #[must_use]
 pub fn env_config(config: &PpoConfig) -> EnvConfig {
     let clip = config.clip_settings();
-    let preset = if config.reward_preset == "paper" {
-        Preset::Paper
-    } else {
-        Preset::DeepMimic2018Code
-    };
+    let preset = config.reward_preset;
     EnvConfig {
         reward: RewardConfig {
             motion: config.motion.clone(),

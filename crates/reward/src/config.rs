@@ -5,17 +5,21 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The two published forms of DeepMimic's imitation reward.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
+/// The two published forms of DeepMimic's imitation reward: `code` and `paper` in files and on
+/// command lines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default, clap::ValueEnum)]
 pub enum Preset {
     /// As implemented in DeepMimic's 2018 code (`SceneImitate::CalcRewardImitate`):
     /// 0.5 pose / 0.05 velocity / 0.15 end effector / 0.2 root / 0.1 COM velocity, DiffWeight-weighted
     /// joint means, end effectors `40 × mean`.
     #[default]
+    #[serde(rename = "code")]
+    #[value(name = "code")]
     DeepMimic2018Code,
     /// The paper's printed formula: 0.65 / 0.1 / 0.15 / 0.1, plain sums over joints and end effectors,
     /// COM *position* at scale 10, no root term.
+    #[serde(rename = "paper")]
+    #[value(name = "paper")]
     Paper,
 }
 

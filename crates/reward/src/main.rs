@@ -15,14 +15,6 @@ struct Cli {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum PresetArg {
-    /// DeepMimic 2018 code: 0.5/0.05/0.15/0.2/0.1.
-    Code,
-    /// The paper's formula: 0.65/0.1/0.15/0.1.
-    Paper,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
 enum OperatorArg {
     /// p_t − p_{t−T}.
     Displacement,
@@ -45,8 +37,8 @@ enum Command {
         #[arg(long, value_enum, default_value_t = OperatorArg::Displacement)]
         operator: OperatorArg,
         /// Reward preset.
-        #[arg(long, value_enum, default_value_t = PresetArg::Code)]
-        preset: PresetArg,
+        #[arg(long, value_enum, default_value = "code")]
+        preset: Preset,
         /// Leave the motion term out of the total (it is still reported).
         #[arg(long)]
         no_motion: bool,
@@ -81,11 +73,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         json,
     } = cli.command;
     let skeleton = humanoid3d();
-    let mut config = RewardConfig::preset(match preset {
-        PresetArg::Code => Preset::DeepMimic2018Code,
-        PresetArg::Paper => Preset::Paper,
-    })
-    .with_motion(!no_motion);
+    let mut config = RewardConfig::preset(preset).with_motion(!no_motion);
     config.motion.window_s = window;
     config.motion.operator = match operator {
         OperatorArg::Displacement => Operator::Displacement,
