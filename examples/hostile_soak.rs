@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use anyhow::bail;
 use mimic::args::u64_flag;
-use mimic::kinematics::{Clip, ClipOptions, humanoid3d};
+use mimic::kinematics::{ClipOptions, humanoid3d};
 use mimic::ppo::run::{resolve_clip, shipped_clips};
 
 fn main() -> anyhow::Result<()> {
@@ -21,7 +21,7 @@ fn main() -> anyhow::Result<()> {
     let skeleton = Arc::new(humanoid3d());
     let mut clips = Vec::new();
     for name in shipped_clips() {
-        let clip = Clip::load(&resolve_clip(&name)?, &skeleton, ClipOptions::default())?;
+        let clip = resolve_clip(&name)?.load(&skeleton, ClipOptions::default())?;
         clips.push((name, Arc::new(clip)));
     }
     if clips.is_empty() {

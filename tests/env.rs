@@ -234,12 +234,10 @@ fn fifteen_clips_survive_hostile_actions_and_pushes_with_typed_endings() {
     let clips: Vec<(String, Arc<kinematics::Clip>)> = ppo::run::shipped_clips()
         .into_iter()
         .map(|n| {
-            let c = kinematics::Clip::load(
-                &ppo::run::resolve_clip(&n).unwrap(),
-                &skeleton,
-                kinematics::ClipOptions::default(),
-            )
-            .unwrap();
+            let c = ppo::run::resolve_clip(&n)
+                .unwrap()
+                .load(&skeleton, kinematics::ClipOptions::default())
+                .unwrap();
             (n, Arc::new(c))
         })
         .collect();

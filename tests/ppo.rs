@@ -588,10 +588,9 @@ fn unknown_clip_names_list_the_shipped_clips() {
         e.contains("moonwalk") && e.contains("spinkick") && e.contains("walk"),
         "{e}"
     );
-    assert!(
-        ppo::run::resolve_clip("spinkick")
-            .unwrap()
-            .ends_with("humanoid3d_spinkick.txt")
+    assert_eq!(
+        ppo::run::resolve_clip("spinkick").unwrap(),
+        kinematics::catalogue::ClipSource::Shipped("spinkick")
     );
 }
 

@@ -1,5 +1,5 @@
-//! The shipped clips' training settings ([`ClipSettings`]), read from `motions/clips.toml`, which is
-//! compiled in: an installed binary has them wherever it runs.
+//! The shipped clips and their training settings: the 15 clip files and `motions/clips.toml` are
+//! compiled in ([`ClipSource`], [`ClipSettings`]), so an installed binary has them wherever it runs.
 //!
 //! DeepMimic trains each clip with its own argument file; what differs between them is which bodies
 //! end an episode when they touch the ground (crawl's hands and knees, a getup's back) and the
@@ -180,6 +180,106 @@ impl Catalogue {
     }
 }
 
+/// The shipped clips' files, compiled in (`motions/humanoid3d_<name>.txt`): an installed binary
+/// has them wherever it runs. `the_shipped_catalogue_parses_and_names_every_shipped_clip` holds
+/// that these, the files in `motions/` and the entries of `clips.toml` are the same 15.
+const SHIPPED_CLIPS: [(&str, &str); 15] = [
+    ("backflip", include_str!("../../../motions/humanoid3d_backflip.txt")),
+    ("cartwheel", include_str!("../../../motions/humanoid3d_cartwheel.txt")),
+    ("crawl", include_str!("../../../motions/humanoid3d_crawl.txt")),
+    ("dance_a", include_str!("../../../motions/humanoid3d_dance_a.txt")),
+    ("dance_b", include_str!("../../../motions/humanoid3d_dance_b.txt")),
+    (
+        "getup_facedown",
+        include_str!("../../../motions/humanoid3d_getup_facedown.txt"),
+    ),
+    (
+        "getup_faceup",
+        include_str!("../../../motions/humanoid3d_getup_faceup.txt"),
+    ),
+    ("jump", include_str!("../../../motions/humanoid3d_jump.txt")),
+    ("kick", include_str!("../../../motions/humanoid3d_kick.txt")),
+    ("punch", include_str!("../../../motions/humanoid3d_punch.txt")),
+    ("roll", include_str!("../../../motions/humanoid3d_roll.txt")),
+    ("run", include_str!("../../../motions/humanoid3d_run.txt")),
+    ("spin", include_str!("../../../motions/humanoid3d_spin.txt")),
+    ("spinkick", include_str!("../../../motions/humanoid3d_spinkick.txt")),
+    ("walk", include_str!("../../../motions/humanoid3d_walk.txt")),
+];
+
+/// The names of the shipped clips (`backflip`, …, `walk`), in alphabetical order.
+#[must_use]
+pub fn shipped_clip_names() -> Vec<&'static str> {
+    SHIPPED_CLIPS.iter().map(|(n, _)| *n).collect()
+}
+
+/// The text of a shipped clip's file, compiled in.
+#[must_use]
+pub fn shipped_clip_text(name: &str) -> Option<&'static str> {
+    SHIPPED_CLIPS.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+/// Where a clip comes from: a file of the user's, or a shipped clip by name.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ClipSource {
+    /// A clip file.
+    File(std::path::PathBuf),
+    /// A shipped clip (its name), read from the compiled-in text.
+    Shipped(&'static str),
+}
+
+/// A clip name that is neither a file nor a shipped clip.
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+#[error("no clip {name:?}: not a file, and not a shipped clip (shipped: {})", shipped_clip_names().join(", "))]
+pub struct UnknownClip {
+    /// The name given.
+    pub name: String,
+}
+
+impl ClipSource {
+    /// A file at `name_or_path` if there is one, else the shipped clip of that name, else an error
+    /// listing the shipped clips.
+    pub fn resolve(name_or_path: &str) -> Result<ClipSource, UnknownClip> {
+        let path = std::path::Path::new(name_or_path);
+        if path.is_file() {
+            return Ok(ClipSource::File(path.to_owned()));
+        }
+        SHIPPED_CLIPS
+            .iter()
+            .find(|(n, _)| *n == name_or_path)
+            .map(|(n, _)| ClipSource::Shipped(n))
+            .ok_or_else(|| UnknownClip {
+                name: name_or_path.to_owned(),
+            })
+    }
+
+    /// Reads the clip for `skeleton`. A shipped clip's messages name it as
+    /// `motions/humanoid3d_<name>.txt`.
+    pub fn load(&self, skeleton: &Skeleton, options: crate::ClipOptions) -> Result<crate::Clip, crate::ClipFileError> {
+        match self {
+            ClipSource::File(path) => crate::Clip::load(path, skeleton, options),
+            ClipSource::Shipped(name) => {
+                let text = shipped_clip_text(name).expect("a shipped name");
+                let path = std::path::PathBuf::from(format!("motions/humanoid3d_{name}.txt"));
+                let file = crate::ClipFile::parse(text, &path, skeleton)?;
+                Ok(crate::Clip::from_file(&file, skeleton, options))
+            }
+        }
+    }
+
+    /// The clip's short name: a shipped clip's, or the file's stem without `humanoid3d_`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        match self {
+            ClipSource::Shipped(n) => (*n).to_owned(),
+            ClipSource::File(p) => p.file_stem().map_or_else(
+                || p.display().to_string(),
+                |s| s.to_string_lossy().trim_start_matches("humanoid3d_").to_owned(),
+            ),
+        }
+    }
+}
+
 /// The shipped catalogue (`motions/clips.toml`, compiled in), checked against humanoid3d.
 ///
 /// # Panics
@@ -250,6 +350,20 @@ mod tests {
         files.sort();
         let catalogue = shipped();
         assert_eq!(catalogue.names().collect::<Vec<_>>(), files);
+        assert_eq!(shipped_clip_names(), files);
+        // The compiled-in texts are the files, byte for byte, and load.
+        let skeleton = crate::humanoid3d();
+        for name in shipped_clip_names() {
+            let file = std::fs::read_to_string(motions.join(format!("humanoid3d_{name}.txt"))).unwrap();
+            assert_eq!(shipped_clip_text(name), Some(file.as_str()), "{name}");
+            let clip = ClipSource::resolve(name)
+                .unwrap()
+                .load(&skeleton, crate::ClipOptions::default())
+                .unwrap();
+            assert_eq!(clip.name, name);
+        }
+        let e = ClipSource::resolve("moonwalk").unwrap_err().to_string();
+        assert!(e.contains("moonwalk") && e.contains("spinkick, walk"), "{e}");
         assert_eq!(files.len(), 15);
         // DeepMimic's argument files (reference notes, 6.2a).
         let all_but_feet = catalogue.defaults().fall_contact_bodies.clone();

@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, bail};
 use indicatif::{ProgressBar, ProgressStyle};
+use kinematics::catalogue::ClipSource;
 use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
 use reward::RewardConfig;
 use sim::{EnvConfig, observation_len};
@@ -24,49 +25,20 @@ use crate::train::{MeanPolicy, Trainer};
 /// File name of a run's checkpoint.
 pub const CHECKPOINT: &str = "checkpoint.mimic";
 
-/// The folder of shipped clips (`motions/` in the repository; `MIMIC_MOTIONS` overrides).
-#[must_use]
-pub fn motions_dir() -> PathBuf {
-    std::env::var_os("MIMIC_MOTIONS").map_or_else(
-        || PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../motions")),
-        PathBuf::from,
-    )
-}
-
-/// Names of the shipped clips (`walk`, `spinkick`, …).
+/// Names of the shipped clips (`walk`, `spinkick`, …), compiled into the binary
+/// ([`kinematics::catalogue`]).
 #[must_use]
 pub fn shipped_clips() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(motions_dir())
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    e.file_name()
-                        .to_str()
-                        .and_then(|n| n.strip_prefix("humanoid3d_"))
-                        .and_then(|n| n.strip_suffix(".txt"))
-                        .map(str::to_owned)
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    names.sort();
-    names
+    kinematics::catalogue::shipped_clip_names()
+        .into_iter()
+        .map(str::to_owned)
+        .collect()
 }
 
-/// Resolves `--clip`: a shipped name or a path to a clip file.
-pub fn resolve_clip(name_or_path: &str) -> anyhow::Result<PathBuf> {
-    let p = Path::new(name_or_path);
-    if p.is_file() {
-        return Ok(p.to_owned());
-    }
-    let shipped = motions_dir().join(format!("humanoid3d_{name_or_path}.txt"));
-    if shipped.is_file() {
-        return Ok(shipped);
-    }
-    bail!(
-        "no clip {name_or_path:?}: not a file, and not a shipped clip (shipped: {})",
-        shipped_clips().join(", ")
-    )
+/// Resolves `--clip`: a clip file, else a shipped clip's name (compiled in, so an installed `ppo`
+/// finds it from any directory); an unknown name is an error listing the shipped clips.
+pub fn resolve_clip(name_or_path: &str) -> anyhow::Result<ClipSource> {
+    Ok(ClipSource::resolve(name_or_path)?)
 }
 
 /// The environment configuration a PPO config implies (reward preset, motion term, the clip's
@@ -90,8 +62,7 @@ pub fn env_config(config: &PpoConfig) -> EnvConfig {
 /// humanoid3d and the clip a configuration names.
 pub fn load_clip(config: &PpoConfig) -> anyhow::Result<(Arc<Skeleton>, Arc<Clip>)> {
     let skeleton = humanoid3d();
-    let path = resolve_clip(&config.clip)?;
-    let clip = Clip::load(&path, &skeleton, ClipOptions::default())?;
+    let clip = resolve_clip(&config.clip)?.load(&skeleton, ClipOptions::default())?;
     Ok((Arc::new(skeleton), Arc::new(clip)))
 }
 

@@ -76,3 +76,46 @@ fn a_zero_budget_and_far_more_threads_than_cores_are_refused_before_anything_run
     assert!(!err.contains("threads:") && err.contains("no-such-clip"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An installed `ppo` (`cargo install --path crates/ppo`) trains a shipped clip from any directory:
+/// the clips and their settings are compiled in. Here the binary is copied out of the build tree
+/// and run from an empty directory. Control: a clip name that is not shipped is refused there,
+/// listing the shipped ones.
+#[test]
+fn a_copied_binary_trains_a_shipped_clip_from_another_directory() {
+    let dir = temp_dir("cli-installed");
+    let bin = dir.join("ppo");
+    std::fs::copy(env!("CARGO_BIN_EXE_ppo"), &bin).unwrap();
+    let elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    std::fs::write(
+        elsewhere.join("tiny.toml"),
+        "num_envs = 2\nnum_steps = 128\nhidden = [8]\nminibatch_size = 128\nthreads = 1\ntest_every = 0\nfinal_episodes = 0\n",
+    )
+    .unwrap();
+    let run = std::process::Command::new(&bin)
+        .current_dir(&elsewhere)
+        .args([
+            "--clip",
+            "walk",
+            "--samples",
+            "256",
+            "--config",
+            "tiny.toml",
+            "--out",
+            "run",
+        ])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(elsewhere.join("run/metrics.csv").is_file());
+    let run = std::process::Command::new(&bin)
+        .current_dir(&elsewhere)
+        .args(["--clip", "moonwalk", "--samples", "256", "--out", "other"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("moonwalk") && err.contains("spinkick, walk"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -302,7 +302,10 @@ impl ViewerApp {
                     .selected_text(self.clip.as_ref().map_or("—", |c| c.name.as_str()).to_owned())
                     .show_ui(ui, |ui| {
                         let policies = ppo::run::shipped_policies();
-                        for name in ppo::run::shipped_clips() {
+                        for name in kinematics::catalogue::shipped_clip_names()
+                            .into_iter()
+                            .map(str::to_owned)
+                        {
                             // Clips with a shipped policy are marked; policy mode plays them.
                             let label = if policies.contains(&name) {
                                 format!("{name}  (policy)")

@@ -1,6 +1,5 @@
 //! Clip mode: play a motion clip on the kinematic character (play, pause, step, speed, loop, scrub).
 
-use std::path::Path;
 use std::sync::Arc;
 
 use kinematics::{CharacterState, Clip, ClipOptions, LoopMode, Skeleton};
@@ -26,13 +25,13 @@ pub struct ClipPlayer {
 impl ClipPlayer {
     /// Loads a shipped clip name or a clip file for `skeleton`.
     pub fn load(name_or_path: &str, skeleton: &Skeleton) -> anyhow::Result<Self> {
-        let path = ppo::run::resolve_clip(name_or_path)?;
-        let clip = Clip::load(&path, skeleton, ClipOptions::default())?;
-        let name = if Path::new(name_or_path).is_file() {
-            path.file_name()
-                .map_or_else(|| name_or_path.to_owned(), |n| n.to_string_lossy().into_owned())
-        } else {
-            name_or_path.to_owned()
+        let source = kinematics::catalogue::ClipSource::resolve(name_or_path)?;
+        let clip = source.load(skeleton, ClipOptions::default())?;
+        let name = match &source {
+            kinematics::catalogue::ClipSource::File(path) => path
+                .file_name()
+                .map_or_else(|| name_or_path.to_owned(), |n| n.to_string_lossy().into_owned()),
+            kinematics::catalogue::ClipSource::Shipped(n) => (*n).to_owned(),
         };
         Ok(Self::new(name, Arc::new(clip), skeleton))
     }
