@@ -53,7 +53,8 @@ pub mod normalizer;
 pub mod policy;
 pub mod policy_file;
 pub mod ranks;
-pub mod report;
+/// The experiment report and the `metrics.csv` format (the `report` crate, which trains nothing).
+pub use report;
 pub mod rollout;
 pub mod run;
 pub mod subnormals;

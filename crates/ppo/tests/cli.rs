@@ -93,27 +93,36 @@ fn a_copied_binary_trains_a_shipped_clip_from_another_directory() {
         "num_envs = 2\nnum_steps = 128\nhidden = [8]\nminibatch_size = 128\nthreads = 1\ntest_every = 0\nfinal_episodes = 0\n",
     )
     .unwrap();
-    let run = std::process::Command::new(&bin)
-        .current_dir(&elsewhere)
-        .args([
-            "--clip",
-            "walk",
-            "--samples",
-            "256",
-            "--config",
-            "tiny.toml",
-            "--out",
-            "run",
-        ])
-        .output()
-        .unwrap();
+    // Another test's child, forked while the copy was open for writing, can hold the file open
+    // until it execs: Linux then refuses to run it ("text file busy") for a moment.
+    let output = |args: &[&str]| {
+        for _ in 0..100 {
+            match std::process::Command::new(&bin)
+                .current_dir(&elsewhere)
+                .args(args)
+                .output()
+            {
+                Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy => {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+                other => return other.unwrap(),
+            }
+        }
+        panic!("{} stayed busy for 2 s", bin.display());
+    };
+    let run = output(&[
+        "--clip",
+        "walk",
+        "--samples",
+        "256",
+        "--config",
+        "tiny.toml",
+        "--out",
+        "run",
+    ]);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     assert!(elsewhere.join("run/metrics.csv").is_file());
-    let run = std::process::Command::new(&bin)
-        .current_dir(&elsewhere)
-        .args(["--clip", "moonwalk", "--samples", "256", "--out", "other"])
-        .output()
-        .unwrap();
+    let run = output(&["--clip", "moonwalk", "--samples", "256", "--out", "other"]);
     let err = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{err}");
     assert!(err.contains("moonwalk") && err.contains("spinkick, walk"), "{err}");

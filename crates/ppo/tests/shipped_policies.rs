@@ -61,11 +61,18 @@ fn every_shipped_policy_reproduces_its_cards_check() {
             ));
         }
         if want.no_fall_fraction == 1.0 && e.no_fall_fraction < 1.0 {
-            failures.push(format!("{name}: fell in {:.0} % of the check", 100.0 * (1.0 - e.no_fall_fraction)));
+            failures.push(format!(
+                "{name}: fell in {:.0} % of the check",
+                100.0 * (1.0 - e.no_fall_fraction)
+            ));
         }
     }
     assert!(total <= MAX_TOTAL_BYTES, "{total} bytes of policies");
-    assert!(failures.is_empty(), "shipped policies that no longer do their skill:\n{}", failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "shipped policies that no longer do their skill:\n{}",
+        failures.join("\n")
+    );
 }
 
 #[test]

@@ -1,4 +1,7 @@
-//! The statistics and the report of a multi-seed experiment (clips × arms × seeds).
+//! The statistics and the report of a multi-seed experiment (clips × arms × seeds), and the
+//! `metrics.csv` format they read. This crate depends on nothing that simulates or trains: it reads
+//! run directories (`experiment.json`, `metrics.csv`, `evaluation.json`) and writes `report.md` and
+//! pictures. The `ppo` crate trains the runs and re-exports it as `ppo::report`.
 //!
 //! # Brief overview
 //! - [`ExperimentSpec`]: `DIR/experiment.json`, the plan the runner wrote; runs live in
@@ -16,9 +19,14 @@
 //! - [`reference`]: `DIR/reference.toml`, published results (DeepMimic's Table 2) that the report
 //!   sets the baseline arm's final evaluations against.
 //!
-//! Not for: running the experiment (the runner writes the directory) or single-run plots
-//! ([`metrics::svg_plot`](crate::metrics::svg_plot)).
+//! - [`metrics`]: `metrics.csv`, one row type whose fields name the columns, the one reader, and
+//!   single-run SVG plots.
+//!
+//! Not for: running the experiment (`ppo`'s runner writes the directory).
 
+#![deny(missing_docs)]
+
+pub mod metrics;
 pub mod stats;
 
 pub use error::ReportError;
