@@ -10,6 +10,7 @@
 //! - `pd_servo`: the simulated humanoid holds, tracks, stays jointed, and falls without exploding.
 //! - `ppo`: the trainer solves a point-reaching task; GAE and losses are unit-tested in the crate.
 //! - `alloc`: the hot paths allocate nothing per step (counting allocator).
+//! - `layout`: no import cycles between files, crate docs, crate sizes, the report crate's deps.
 //! - `fuzz`: a mutation fuzzer over every parser a user's file reaches (clips, characters, configs,
 //!   experiment files, checkpoints).
 mod util;
@@ -21,6 +22,7 @@ mod clips;
 mod env;
 mod fk;
 mod fuzz;
+mod layout;
 mod motion;
 mod pd_servo;
 mod ppo;

@@ -21,11 +21,20 @@ use crate::config::PpoConfig;
 use crate::gae::compute_gae;
 use crate::policy::{Actor, Critic, log_prob};
 use crate::rollout::Rollout;
-use crate::train::ValueScale;
 use crate::update::{
     approx_kl, bound_loss, clip_global_norm, clipped_surrogate, decoupled_surrogate, tensor1, tensor2, to_vec,
     value_loss,
 };
+
+/// Values are `VALUE_OFFSET + VALUE_SCALE · v_n`: DeepMimic's normalisation for rewards in [0, 1]
+/// and γ = 0.95 (bounds [0, 20]). Recomputed from γ in [`Trainer::new`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ValueScale {
+    /// Offset.
+    pub offset: f32,
+    /// Scale.
+    pub scale: f32,
+}
 
 /// The networks and optimisers an update changes.
 pub struct Networks<'a> {

@@ -164,9 +164,9 @@ impl PolicyFile {
             path: path.to_owned(),
             reason: format!("header: {e}"),
         })?;
-        crate::run::write_atomically(path, &bytes).map_err(|e| PolicyFileError::Io {
+        crate::checkpoint::write_durably(path, &bytes).map_err(|source| PolicyFileError::Io {
             path: path.to_owned(),
-            source: std::io::Error::other(format!("{e:#}")),
+            source,
         })
     }
 

@@ -17,20 +17,10 @@ use crate::collective::{Collective, Single, Traffic, rank_seed};
 use crate::config::{OptimizerConfig, PpoConfig};
 use crate::envs::{EpisodeStats, SegmentEnd, VecEnvironment};
 use crate::inference::{FrozenMlp, Scratch};
-use crate::learn::{Networks, Schedule, UpdateStats, update};
+use crate::learn::{Networks, Schedule, UpdateStats, ValueScale, update};
 use crate::normalizer::Normalizer;
 use crate::policy::{Actor, Critic, actor, critic};
 use crate::rollout::{Behaviour, Rollout, collect};
-
-/// Values are `VALUE_OFFSET + VALUE_SCALE · v_n`: DeepMimic's normalisation for rewards in [0, 1]
-/// and γ = 0.95 (bounds [0, 20]). Recomputed from γ in [`Trainer::new`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ValueScale {
-    /// Offset.
-    pub offset: f32,
-    /// Scale.
-    pub scale: f32,
-}
 
 /// One iteration's figures (a row of `metrics.csv`).
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
