@@ -4,7 +4,7 @@
 //! environment untouched, and every episode ended with a typed [`StepOutcome`].
 //!
 //! `cargo run --release --example hostile_soak -- --steps 10000000` runs the long version (figures in
-//! `docs/reliability.md`); `tests/env.rs` runs a short one in CI.
+//! `docs/reliability.md`); `tests/soak.rs` runs a short one in CI.
 
 use std::sync::Arc;
 

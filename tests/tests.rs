@@ -1,4 +1,6 @@
 //! The workspace's integration tests, in one binary (every test binary would link the whole stack).
+//! The simulation's own tests (resets, replay, endings, servos, fall contacts) live with it, in
+//! `crates/sim/tests`.
 //!
 //! - `util`: paths to shipped clips and `../shared`, synthetic clips.
 //! - `character`: the built-in humanoid3d against DeepMimic's files; mass, height, DoF.
@@ -6,8 +8,7 @@
 //! - `fk`: forward-kinematics velocities against finite differences.
 //! - `reward`: every imitation term against hand-predicted values and invariances.
 //! - `motion`: the motion-encoding term, the pendulum case, history behaviour, batching.
-//! - `env`: resets, replay, bad actions, typed endings, determinism across thread counts.
-//! - `pd_servo`: the simulated humanoid holds, tracks, stays jointed, and falls without exploding.
+//! - `soak`: every shipped clip survives hostile actions and pushes (the short soak).
 //! - `ppo`: the trainer solves a point-reaching task; GAE and losses are unit-tested in the crate.
 //! - `alloc`: the hot paths allocate nothing per step (counting allocator).
 //! - `layout`: no import cycles between files, crate docs, crate sizes, the report crate's deps.
@@ -19,11 +20,10 @@ mod alloc;
 
 mod character;
 mod clips;
-mod env;
 mod fk;
 mod fuzz;
 mod layout;
 mod motion;
-mod pd_servo;
 mod ppo;
 mod reward;
+mod soak;
