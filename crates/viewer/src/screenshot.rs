@@ -134,7 +134,9 @@ impl ScriptedApp {
             // Move the policy on to the next picture's time.
             let k = self.strip.len() as f64;
             let n = f64::from(self.filmstrip.max(2) - 1);
-            let target_s = k / n * policy.clip.duration_s();
+            // The last picture one control step before the clip's end: a one-shot clip's episode
+            // ends there (and would start again).
+            let target_s = k / n * (policy.clip.duration_s() - policy.control_dt_s()).max(0.0);
             let steps = ((target_s - policy.env.episode_time_s()) / policy.control_dt_s())
                 .round()
                 .max(0.0) as usize;
