@@ -525,3 +525,62 @@ fn fuzz_checkpoints_past_their_checksums() {
         r.is_ok()
     }));
 }
+
+/// A policy file from a header and its parameters, with the length prefix and the checksum
+/// recomputed, so a mutation reaches the parser's checks behind the checksum.
+fn assemble_policy(header: &[u8], params: &[u8]) -> Vec<u8> {
+    let mut out = b"MIMIC-POLICY 1\n".to_vec();
+    out.extend_from_slice(&(header.len() as u64).to_le_bytes());
+    out.extend_from_slice(header);
+    out.extend_from_slice(params);
+    let sum = ppo::checkpoint::fnv1a(&out);
+    out.extend_from_slice(&sum.to_le_bytes());
+    out
+}
+
+/// Policy files past their checksum: a small policy's header (card, normaliser, layer shapes) or
+/// its f16 parameters mutated and the file reassembled with a correct length and checksum. Reading
+/// must never panic, hang or blow up; a file that reads is then run on an observation.
+#[test]
+fn fuzz_policy_files_past_their_checksum() {
+    let layers = [(197, 8, true), (8, 36, true)];
+    let n = 197 * 8 + 8 + 8 * 36 + 36;
+    let values: Vec<f32> = (0..n).map(|i| ((i % 17) as f32 - 8.0) * 1e-2).collect();
+    let mean = ppo::inference::FrozenMlp::from_parameters(&layers, &values).unwrap();
+    let card = ppo::policy_file::PolicyCard {
+        clip: "walk".into(),
+        seed: 1,
+        samples: 2048,
+        commit: "fuzz".into(),
+        config: ppo::PpoConfig::default(),
+        evaluation: ppo::evaluate::Evaluation::default(),
+        check: ppo::evaluate::Evaluation::default(),
+    };
+    let normalizer = ppo::normalizer::Normalizer::new(197, 10, vec![(0, 0.5, 2.0)]);
+    let file = ppo::policy_file::PolicyFile::new(card, normalizer, &mean)
+        .to_bytes()
+        .unwrap();
+    let magic = b"MIMIC-POLICY 1\n".len();
+    let hlen = u64::from_le_bytes(file[magic..magic + 8].try_into().unwrap()) as usize;
+    let header = file[magic + 8..magic + 8 + hlen].to_vec();
+    let params = file[magic + 8 + hlen..file.len() - 8].to_vec();
+    // An input is a tag byte (even: the bytes are the header; odd: the parameters) and the part.
+    let corpus = vec![[&[0_u8][..], &header].concat(), [&[1_u8][..], &params].concat()];
+    report(fuzz("policy", &corpus, execs(), SMALL_HEAP, &|bytes| {
+        let Some((&tag, part)) = bytes.split_first() else {
+            return false;
+        };
+        let file = if tag % 2 == 0 {
+            assemble_policy(part, &params)
+        } else {
+            assemble_policy(&header, part)
+        };
+        let Ok(policy) = ppo::policy_file::PolicyFile::from_bytes(&file) else {
+            return false;
+        };
+        let mut p = policy.mean_policy();
+        let obs = vec![0.1_f32; p.observation_len()];
+        let _ = p.act(&obs);
+        true
+    }));
+}
