@@ -1262,43 +1262,39 @@ fn resuming_with_a_flag_that_would_change_the_run_is_an_error_naming_it() {
     check(&["ppo", "--resume", "runs/x", "--samples", "9000000", "--threads", "1"]).unwrap();
     // Without --resume the same flags configure a new run.
     check(&["ppo", "--seed", "3", "--motion"]).unwrap();
-    // Every flag is covered without a list: each one that takes a value, given with --resume, is
-    // named (the hand-kept list this replaced missed some).
+    // Every flag is covered without a list: each one, given with --resume, is named (the hand-kept
+    // list this replaced missed some). Flags that may go with --resume, or that clap refuses with
+    // it, are the only ones left out.
     let command = <ppo::cli::Cli as clap::CommandFactory>::command();
+    let mut checked = 0;
     for arg in command.get_arguments() {
         let Some(long) = arg.get_long() else { continue };
         if [
-            "resume",
-            "samples",
-            "threads",
-            "out",
-            "eval",
-            "episodes",
-            "live",
-            "help",
-            "preset",
-            "reward-preset",
+            "resume", "samples", "threads", "out", "eval", "episodes", "live", "help",
         ]
         .contains(&long)
         {
             continue;
         }
         let flag = format!("--{long}");
-        let takes_value = arg.get_action().takes_values();
-        let mut args = vec!["ppo", "--resume", "runs/x", flag.as_str()];
-        if takes_value {
-            args.push(if long == "hidden" || long == "critic-hidden" {
-                "64"
-            } else {
-                "1"
-            });
-        }
-        let Ok((cli, matches)) = ppo::cli::Cli::parse_from_args(&args) else {
-            continue; // a value this loop cannot guess (an enum): covered by the cases above
+        let value = match long {
+            "overlap" | "flush-subnormals" => "true",
+            "reward-preset" => "paper",
+            "preset" => "deepmimic",
+            "clip" => "walk",
+            "config" => "my.toml",
+            _ => "1",
         };
+        let mut args = vec!["ppo", "--resume", "runs/x", flag.as_str()];
+        if arg.get_action().takes_values() {
+            args.push(value);
+        }
+        let (cli, matches) = ppo::cli::Cli::parse_from_args(&args).unwrap_or_else(|e| panic!("{flag} {value}: {e}"));
         let e = cli.check_resume_flags(&matches).unwrap_err().to_string();
         assert!(e.contains(&flag), "{flag}: {e}");
+        checked += 1;
     }
+    assert!(checked >= 20, "only {checked} flags checked");
 }
 
 /// With `proximal_clip` the ratio is taken against the policy before the update, so an update of a

@@ -89,6 +89,6 @@ fn check_refuses_frames_too_short_to_move_time_and_keeps_a_10_khz_clip() {
     );
     // Control: frames of exactly the bound are a clip (39 frames of 0.1 ms).
     let out = check("fast.txt", "0.0001");
-    assert!(out.status.code() != Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(&dir);
 }

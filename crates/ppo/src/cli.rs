@@ -99,7 +99,7 @@ pub struct Cli {
     /// Scale `k_m` of the motion term (1/m²); implies --motion.
     #[arg(long)]
     pub motion_scale: Option<f32>,
-    /// DeepMimic's episode-length curriculum (0.5 s → 20 s).
+    /// DeepMimic's episode-length curriculum (0.5 s → the clip's episode limit, 20 s for most).
     #[arg(long)]
     pub curriculum: bool,
     /// Actor learning rate.
@@ -215,6 +215,25 @@ impl Cli {
                 }
             }
         };
+        // A config file that names one clip and carries its resolved settings (a saved
+        // `config.json`) given with another `--clip`: the new clip takes its own settings, not the
+        // old clip's, unless the file set them to something else.
+        if let Some(new_clip) = &self.clip
+            && *new_clip != c.clip
+        {
+            let old = PpoConfig {
+                fall_contact_bodies: None,
+                episode_time_limit_s: None,
+                ..c.clone()
+            }
+            .clip_settings();
+            if c.fall_contact_bodies.as_ref() == Some(&old.fall_contact_bodies) {
+                c.fall_contact_bodies = None;
+            }
+            if c.episode_time_limit_s == Some(old.time_limit_s) {
+                c.episode_time_limit_s = None;
+            }
+        }
         macro_rules! set {
             ($($f:ident),*) => { $( if let Some(v) = self.$f.clone() { c.$f = v; } )* };
         }
@@ -258,6 +277,20 @@ impl Cli {
             c.policy_average_samples = n;
         }
         c.curriculum |= self.curriculum;
+        if let Some(stem) = std::path::Path::new(&c.clip).file_stem().and_then(|s| s.to_str())
+            && std::path::Path::new(&c.clip).is_file()
+            && kinematics::catalogue::shipped()
+                .settings(stem.trim_start_matches("humanoid3d_"))
+                .is_some()
+            && c.fall_contact_bodies.is_none()
+        {
+            eprintln!(
+                "note: --clip {} is a file, so it trains with the default clip settings (motions/clips.toml \
+                 [defaults]), not those of the shipped clip {:?}; give the name to use those",
+                c.clip,
+                stem.trim_start_matches("humanoid3d_")
+            );
+        }
         let c = c.with_clip_settings();
         c.validate().map_err(|e| anyhow::anyhow!("config: {e}"))?;
         Ok(c)

@@ -104,7 +104,8 @@ pub struct PpoConfig {
     pub learn_log_std: bool,
     /// Observation normaliser: statistics frozen after this many samples. DeepMimic: 1,000,000.
     pub normalizer_samples: u64,
-    /// Episode-length curriculum (DeepMimic: 0.5 s → 20 s as (N / 32 M)⁴); off by default.
+    /// Episode-length curriculum (DeepMimic: 0.5 s → the episode limit, 20 s for most clips, as
+    /// (N / 32 M)⁴); off by default.
     pub curriculum: bool,
     /// Samples over which the curriculum reaches its end. DeepMimic: 32,000,000.
     pub curriculum_samples: u64,
@@ -306,6 +307,10 @@ fn motion_bool_or_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<reward
 /// The most worker threads per core a configuration may ask for ([`PpoConfig::validate`]).
 pub const MAX_THREADS_PER_CORE: usize = 4;
 
+/// The longest episode (training or test) a configuration may ask for (s): an hour of simulated
+/// time, 108,000 control steps, bounds every episode loop.
+pub const MAX_EPISODE_S: f64 = 3600.0;
+
 impl PpoConfig {
     /// The critic's hidden layer sizes: `critic_hidden`, or the actor's `hidden` where it is unset.
     #[must_use]
@@ -468,8 +473,8 @@ impl PpoConfig {
         check("test_episodes", self.test_episodes > 0, positive, self.test_episodes)?;
         check(
             "test_episode_s",
-            pos_f(self.test_episode_s),
-            "a positive number of seconds",
+            pos_f(self.test_episode_s) && self.test_episode_s <= MAX_EPISODE_S,
+            &format!("a positive number of seconds, at most {MAX_EPISODE_S}"),
             self.test_episode_s,
         )?;
         check(
@@ -485,8 +490,8 @@ impl PpoConfig {
         if let Some(limit) = self.episode_time_limit_s {
             check(
                 "episode_time_limit_s",
-                pos_f(limit),
-                "a positive number of seconds",
+                pos_f(limit) && limit <= MAX_EPISODE_S,
+                &format!("a positive number of seconds, at most {MAX_EPISODE_S}"),
                 limit,
             )?;
         }

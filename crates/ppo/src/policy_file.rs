@@ -262,6 +262,11 @@ impl PolicyFile {
             .normalizer
             .check(layers[0].0)
             .map_err(|e| format!("normaliser: {e}"))?;
+        header
+            .card
+            .config
+            .validate()
+            .map_err(|e| format!("the card's configuration: {e}"))?;
         let mean = FrozenMlp::from_parameters(layers, &values)?;
         Ok(PolicyFile { header, mean })
     }
@@ -317,6 +322,17 @@ mod tests {
         }
         // Control: the untouched bytes read.
         assert!(PolicyFile::from_bytes(&bytes).is_ok());
+    }
+
+    #[test]
+    fn a_card_whose_configuration_is_invalid_is_refused() {
+        let mut p = tiny();
+        p.header.card.config.test_episode_s = 1e12;
+        let e = PolicyFile::from_bytes(&p.to_bytes().unwrap()).unwrap_err();
+        assert!(e.contains("test_episode_s") && e.contains("3600"), "{e}");
+        // Control: an hour is allowed.
+        p.header.card.config.test_episode_s = 3600.0;
+        assert!(PolicyFile::from_bytes(&p.to_bytes().unwrap()).is_ok());
     }
 
     #[test]

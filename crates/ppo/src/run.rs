@@ -89,7 +89,8 @@ pub fn build_trainer_on(
     Ok((Trainer::new_parallel(config.clone(), envs, comm), skeleton, clip))
 }
 
-/// DeepMimic's episode-length curriculum: 0.5 s → 20 s as `(samples / anneal)⁴`.
+/// DeepMimic's episode-length curriculum: 0.5 s → `end_s` (the clip's episode limit) as
+/// `(samples / anneal)⁴`.
 #[must_use]
 pub fn curriculum_time_limit_s(samples: u64, anneal_samples: u64, end_s: f64) -> f64 {
     let f = (samples as f64 / anneal_samples.max(1) as f64).min(1.0).powi(4);
@@ -510,6 +511,10 @@ pub fn resolve_policy(name_or_path: &Path) -> Option<PathBuf> {
             && &head == b"MIMIC-POLICY ";
         return is_policy.then(|| name_or_path.to_owned());
     }
+    if name_or_path.exists() {
+        // A run directory (or anything else there) is never shadowed by a shipped policy's name.
+        return None;
+    }
     let name = name_or_path.to_str()?;
     let shipped = policies_dir().join(format!("{name}.mimic"));
     (!name.contains(['/', '\\']) && shipped.is_file()).then_some(shipped)
@@ -526,10 +531,12 @@ pub fn evaluate_policy_file(policy: &PolicyFile, episodes: usize, episode_s: f64
     env.reward = env.reward.with_motion(false);
     let mut mean = policy.mean_policy();
     let d_obs = observation_len(skeleton.num_joints());
-    if mean.observation_len() != d_obs {
+    let d_act = sim::ActionSpace::new(&skeleton).len();
+    if (mean.observation_len(), mean.action_len()) != (d_obs, d_act) {
         bail!(
-            "the policy takes {} observation values and the environment gives {d_obs}",
-            mean.observation_len()
+            "the policy maps {} observation values to {} actions, and the environment has {d_obs} and {d_act}",
+            mean.observation_len(),
+            mean.action_len()
         );
     }
     evaluate(&skeleton, &clip, &env, episode_s, episodes, &mut |obs| {
@@ -570,6 +577,13 @@ pub fn export_run(run: &Path, out: &Path, commit: &str) -> anyhow::Result<Policy
         check: Evaluation::default(),
     };
     let mut file = PolicyFile::new(card, normalizer.clone(), mean);
+    if let Some(i) = file.mean.parameters().iter().position(|v| !v.is_finite()) {
+        bail!(
+            "{}: parameter {i} of the policy is beyond what a policy file's f16 holds (±65504); it cannot be \
+             exported",
+            run.display()
+        );
+    }
     let episodes = if config.final_episodes > 0 {
         config.final_episodes
     } else {

@@ -128,3 +128,27 @@ fn a_copied_binary_trains_a_shipped_clip_from_another_directory() {
     assert!(err.contains("moonwalk") && err.contains("spinkick, walk"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--eval NAME` where NAME is also a directory here evaluates that directory (a run), never the
+/// shipped policy of the same name. Control: from a directory without it, the name is the shipped
+/// policy.
+#[test]
+fn a_run_directory_is_not_shadowed_by_a_shipped_policy_of_its_name() {
+    let dir = temp_dir("cli-eval-shadow");
+    std::fs::create_dir_all(dir.join("walk")).unwrap();
+    let run = ppo(&["--eval", "walk", "--episodes", "1"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{err}");
+    assert!(err.contains("no checkpoint there"), "{err}");
+    let elsewhere = dir.join("empty");
+    std::fs::create_dir_all(&elsewhere).unwrap();
+    let run = ppo(&["--eval", "walk", "--episodes", "1"])
+        .current_dir(&elsewhere)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let _ = std::fs::remove_dir_all(&dir);
+}

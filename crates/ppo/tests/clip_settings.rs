@@ -93,3 +93,37 @@ fn an_unknown_fall_body_is_refused_with_the_valid_names() {
     assert!(!out.join("config.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A saved `config.json` carries its clip's resolved settings; given with another `--clip`, the new
+/// clip takes its own settings, not the old one's. Control: settings the file chose itself (not
+/// its clip's) are kept.
+#[test]
+fn another_clip_over_a_saved_config_takes_its_own_settings() {
+    let dir = temp_dir("clip-settings-switch");
+    tiny_run(&dir, "crawl", "crawl", "");
+    let saved = dir.join("crawl").join("config.json");
+    let run = |out: &str, config: &std::path::Path| -> serde_json::Value {
+        let out = dir.join(out);
+        let r = ppo(&[
+            "--config",
+            config.to_str().unwrap(),
+            "--clip",
+            "kick",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("config.json")).unwrap()).unwrap()
+    };
+    let kick = run("kick", &saved);
+    assert_eq!(kick["episode_time_limit_s"], 4.0);
+    assert_eq!(kick["fall_contact_bodies"].as_array().unwrap().len(), 13);
+    // Control: a crawl config that chose its own bodies keeps them under --clip kick.
+    tiny_run(&dir, "own", "crawl", "fall_contact_bodies = [\"root\"]\n");
+    let own = run("kick-own", &dir.join("own").join("config.json"));
+    assert_eq!(own["fall_contact_bodies"], serde_json::json!(["root"]));
+    assert_eq!(own["episode_time_limit_s"], 4.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

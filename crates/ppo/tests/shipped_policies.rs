@@ -45,6 +45,14 @@ fn every_shipped_policy_reproduces_its_cards_check() {
         let card = &policy.header.card;
         let name = file.file_stem().unwrap().to_string_lossy();
         assert_eq!(card.clip, name, "{}: the card's clip", file.display());
+        // The viewer refuses a policy trained with other physics than its own: so must this test.
+        let physics = ppo::run::differing_sim_settings(&card.config.sim, &sim::SimConfig::default()).unwrap();
+        if !physics.is_empty() {
+            failures.push(format!(
+                "{name}: trained with other simulation settings ({})",
+                physics.join("; ")
+            ));
+        }
         let e = evaluate_policy_file(&policy, check_episodes(), check_episode_s()).unwrap();
         let want = &card.check;
         eprintln!(

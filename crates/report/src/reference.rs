@@ -94,9 +94,10 @@ fn fell(run_dir: &Path) -> Result<Option<bool>, ReportError> {
 pub fn render(summary: &ReportSummary, reference: &Reference, dir: &Path) -> Result<String, ReportError> {
     let spec = &summary.spec;
     let mut s = format!("## Against the reference\n\n{}. ", reference.source);
-    s += "Ours: the final evaluation (32 deterministic episodes from spread start phases) of each seed \
-          that finished, their mean and each seed's value; \"falls\" counts the seeds whose evaluation \
-          had a fall. With fewer than 4 seeds no interval is given. Samples are per run.\n\n";
+    s += "Ours: the final evaluation (`final_episodes` deterministic episodes from spread start phases, 32 \
+          by default) of each seed that finished, their mean and each seed's value; \"falls\" counts the \
+          seeds whose evaluation had a fall. The table gives no interval: with the few seeds a clip has, \
+          the per-seed values say more. Samples are per run.\n\n";
     s += "| clip | ours: mean (per seed) | falls | samples | reference | reference samples | ours / reference samples | at or above |\n";
     s += "|---|---|---|---|---|---|---|---|\n";
     let (mut at_or_above, mut compared) = (0, 0);

@@ -44,7 +44,7 @@ struct Args {
     /// With --screenshot and a policy: save a strip of N pictures of the 3D view instead, the
     /// policy paused at N times spread over one clip length (the reference beside it, unless
     /// --ghost says otherwise).
-    #[arg(long, value_name = "N", requires = "screenshot", value_parser = clap::value_parser!(u32).range(1..=32))]
+    #[arg(long, value_name = "N", requires = "screenshot", conflicts_with = "phase", value_parser = clap::value_parser!(u32).range(1..=32))]
     filmstrip: Option<u32>,
     /// Play continuously for this many frames, print the frame rate, then exit (or take the
     /// screenshot).
@@ -94,6 +94,13 @@ fn main() -> anyhow::Result<()> {
             .or(args.filmstrip.map(|_| viewer::policy_mode::GhostDisplay::SideBySide)),
     };
     let app = ViewerApp::new(&options);
+    if let Some(policy) = &options.policy
+        && app.policy.is_none()
+        && (args.screenshot.is_some() || args.measure_frames.is_some())
+    {
+        // A script (a CI screenshot) must not pass on a picture of the error.
+        bail!("--policy {}: not loaded (the reason is above)", policy.display());
+    }
     let native = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size(size)

@@ -192,6 +192,16 @@ impl PolicyRunner {
             ..env_config(&config)
         };
         let env = ImitationEnv::new(skeleton.clone(), clip.clone(), env_config, config.seed, 1 << 41)?;
+        if (policy.observation_len(), policy.action_len()) != (env.observation_len(), env.action_len()) {
+            anyhow::bail!(
+                "{}: the policy maps {} observation values to {} actions, and the environment has {} and {}",
+                path.display(),
+                policy.observation_len(),
+                policy.action_len(),
+                env.observation_len(),
+                env.action_len()
+            );
+        }
         let n = skeleton.num_joints();
         let mut p = PolicyRunner {
             source: path.to_owned(),

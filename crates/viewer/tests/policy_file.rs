@@ -9,8 +9,13 @@ use viewer::policy_mode::PolicyRunner;
 
 /// A small (untrained) walk policy of the right widths, written to a temporary file.
 fn write_policy(name: &str, config: PpoConfig) -> std::path::PathBuf {
-    let layers = [(197, 8, true), (8, 36, true)];
-    let n = 197 * 8 + 8 + 8 * 36 + 36;
+    write_policy_of_width(name, config, 197)
+}
+
+/// As [`write_policy`], for observations of `d_obs` values.
+fn write_policy_of_width(name: &str, config: PpoConfig, d_obs: usize) -> std::path::PathBuf {
+    let layers = [(d_obs, 8, true), (8, 36, true)];
+    let n = d_obs * 8 + 8 + 8 * 36 + 36;
     let values: Vec<f32> = (0..n).map(|i| ((i % 13) as f32 - 6.0) * 1e-3).collect();
     let mean = FrozenMlp::from_parameters(&layers, &values).unwrap();
     let card = PolicyCard {
@@ -22,7 +27,7 @@ fn write_policy(name: &str, config: PpoConfig) -> std::path::PathBuf {
         evaluation: Evaluation::default(),
         check: Evaluation::default(),
     };
-    let file = PolicyFile::new(card, Normalizer::new(197, 10, vec![(0, 0.5, 2.0)]), &mean);
+    let file = PolicyFile::new(card, Normalizer::new(d_obs, 10, vec![(0, 0.5, 2.0)]), &mean);
     let path = std::env::temp_dir().join(format!("mimic-viewer-{name}-{}.mimic", std::process::id()));
     file.write(&path).unwrap();
     path
@@ -51,5 +56,16 @@ fn a_policy_file_plays_and_one_trained_with_other_physics_is_refused_naming_the_
         msg.contains("other simulation settings") && msg.contains("sim.sim_hz: 240.0 against 120.0"),
         "{msg}"
     );
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn a_policy_for_other_observations_is_refused_not_a_panic() {
+    let path = write_policy_of_width("narrow", PpoConfig::default(), 100);
+    let Err(e) = PolicyRunner::load(&path) else {
+        panic!("a policy taking 100 observation values must be refused");
+    };
+    let msg = format!("{e:#}");
+    assert!(msg.contains("100 observation values") && msg.contains("197"), "{msg}");
     let _ = std::fs::remove_file(&path);
 }
