@@ -150,6 +150,9 @@ unsafe fn matmul_columns(
         fits(m, k, x.len()) && fits(k, n, w.len()) && fits(m, n, out.len) && cols.start <= cols.end && cols.end <= n,
         "matmul shapes"
     );
+    // No layer has an empty input (configs and policy files refuse width 0); with k = 0, offsetting
+    // into an empty `w` below would not be defined.
+    assert!(k > 0, "matmul shapes: an empty inner dimension");
     if m == 0 || cols.is_empty() {
         return;
     }
