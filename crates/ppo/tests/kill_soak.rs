@@ -73,7 +73,11 @@ fn a_run_killed_twenty_times_even_while_checkpointing_ends_as_if_never_killed() 
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(20);
-    let iterations = 60 + 6 * kills_wanted as u64; // a resume makes about 5 iterations before its kill
+    // A resume trains until its kill: at most 0.8 s for a random one, to the next checkpoint for the
+    // others. On the 2-core AMD EPYC VM of 2026-12-23, idle, an iteration here took about 20 ms, so a
+    // random kill lets about 20 iterations through; this budget leaves twice that, on faster machines
+    // too (6 per kill, enough on the slower VMs before, ran out there).
+    let iterations = 60 + 25 * kills_wanted as u64;
     let dir = temp_dir("kill-soak");
     let config = dir.join("config.toml");
     std::fs::write(&config, format!("{CONFIG}samples = {}\n", iterations * 256)).unwrap();
@@ -115,7 +119,7 @@ fn a_run_killed_twenty_times_even_while_checkpointing_ends_as_if_never_killed() 
             + if at_write {
                 Duration::from_secs(20)
             } else {
-                Duration::from_millis(rng.random_range(100..1500))
+                Duration::from_millis(rng.random_range(100..800))
             };
         let mut finished = false;
         while Instant::now() < deadline {
