@@ -529,7 +529,7 @@ fn fuzz_checkpoints_past_their_checksums() {
 /// A policy file from a header and its parameters, with the length prefix and the checksum
 /// recomputed, so a mutation reaches the parser's checks behind the checksum.
 fn assemble_policy(header: &[u8], params: &[u8]) -> Vec<u8> {
-    let mut out = b"MIMIC-POLICY 1\n".to_vec();
+    let mut out = ppo::policy_file::MAGIC.to_vec();
     out.extend_from_slice(&(header.len() as u64).to_le_bytes());
     out.extend_from_slice(header);
     out.extend_from_slice(params);
@@ -560,7 +560,7 @@ fn fuzz_policy_files_past_their_checksum() {
     let file = ppo::policy_file::PolicyFile::new(card, normalizer, &mean)
         .to_bytes()
         .unwrap();
-    let magic = b"MIMIC-POLICY 1\n".len();
+    let magic = ppo::policy_file::MAGIC.len();
     let hlen = u64::from_le_bytes(file[magic..magic + 8].try_into().unwrap()) as usize;
     let header = file[magic + 8..magic + 8 + hlen].to_vec();
     let params = file[magic + 8 + hlen..file.len() - 8].to_vec();

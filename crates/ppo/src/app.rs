@@ -87,16 +87,10 @@ fn run(cli: Cli, matches: &clap::ArgMatches, comm: Arc<dyn Collective>, launcher
             let card = &file.header.card;
             let bytes = std::fs::metadata(out).map_or(0, |m| m.len());
             println!(
-                "wrote {} ({:.2} MB): {} seed {}, {} samples, commit {}; evaluation {:.3} over {} episodes ({:.0} % without a fall), check {:.3}",
+                "wrote {} ({:.2} MB): {}; check {:.3}",
                 out.display(),
                 bytes as f64 / 1e6,
-                card.clip,
-                card.seed,
-                card.samples,
-                card.commit,
-                card.evaluation.normalized_return,
-                card.evaluation.episodes,
-                100.0 * card.evaluation.no_fall_fraction,
+                card.summary(),
                 card.check.normalized_return
             );
             return Ok(());

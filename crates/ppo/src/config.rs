@@ -324,11 +324,10 @@ impl PpoConfig {
     #[must_use]
     pub fn clip_settings(&self) -> kinematics::catalogue::ClipSettings {
         let catalogue = kinematics::catalogue::shipped();
-        let own_file = std::path::Path::new(&self.clip).is_file();
-        let from = if own_file {
-            catalogue.defaults()
-        } else {
-            catalogue.settings_or_defaults(&self.clip)
+        // Resolved as `--clip` is: a file first (its own clip: the defaults), then a shipped name.
+        let from = match kinematics::catalogue::ClipSource::resolve(&self.clip) {
+            Ok(kinematics::catalogue::ClipSource::Shipped(name)) => catalogue.settings_or_defaults(name),
+            _ => catalogue.defaults(),
         };
         kinematics::catalogue::ClipSettings {
             fall_contact_bodies: self

@@ -29,7 +29,11 @@ use crate::evaluate::Evaluation;
 use crate::inference::FrozenMlp;
 use crate::normalizer::Normalizer;
 
-const MAGIC: &[u8] = b"MIMIC-POLICY 1\n";
+/// What every policy file starts with, whatever its version (then the version and a newline).
+pub const MAGIC_PREFIX: &[u8] = b"MIMIC-POLICY ";
+
+/// The magic line of this version.
+pub const MAGIC: &[u8] = b"MIMIC-POLICY 1\n";
 
 /// The format version this build writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -57,6 +61,23 @@ pub struct PolicyCard {
     /// The short check of this file's policy that the shipped-policy test repeats
     /// ([`check_episodes`] episodes of [`check_episode_s`]).
     pub check: Evaluation,
+}
+
+impl PolicyCard {
+    /// One line: clip, seed, samples, commit and the evaluation.
+    #[must_use]
+    pub fn summary(&self) -> String {
+        format!(
+            "policy for {}, seed {}, {} samples, commit {}; evaluated {:.3} over {} episodes, {:.0} % without a fall",
+            self.clip,
+            self.seed,
+            self.samples,
+            self.commit,
+            self.evaluation.normalized_return,
+            self.evaluation.episodes,
+            100.0 * self.evaluation.no_fall_fraction
+        )
+    }
 }
 
 /// The header of a policy file.
@@ -185,7 +206,7 @@ impl PolicyFile {
     /// Parses a policy file's bytes; the error says what is wrong.
     pub fn from_bytes(bytes: &[u8]) -> Result<PolicyFile, String> {
         let Some(rest) = bytes.strip_prefix(MAGIC) else {
-            return Err(if bytes.starts_with(b"MIMIC-POLICY ") {
+            return Err(if bytes.starts_with(MAGIC_PREFIX) {
                 "a policy file of another format version (this build reads version 1)".into()
             } else if bytes.starts_with(b"MIMIC-CHECKPOINT") {
                 "a training checkpoint, not a policy file (`ppo export RUN_DIR --out FILE` makes one)".into()
@@ -269,6 +290,19 @@ impl PolicyFile {
             .map_err(|e| format!("the card's configuration: {e}"))?;
         let mean = FrozenMlp::from_parameters(layers, &values)?;
         Ok(PolicyFile { header, mean })
+    }
+
+    /// Whether the policy maps `d_obs` observation values to `d_act` actions; the error says what
+    /// it maps instead.
+    pub fn check_widths(&self, d_obs: usize, d_act: usize) -> Result<(), String> {
+        let (i, o) = (self.mean.d_input(), self.mean.d_output());
+        if (i, o) == (d_obs, d_act) {
+            Ok(())
+        } else {
+            Err(format!(
+                "the policy maps {i} observation values to {o} actions, and the environment has {d_obs} and {d_act}"
+            ))
+        }
     }
 
     /// The deterministic policy this file holds.

@@ -117,11 +117,30 @@ pub fn evaluate_policy(
     episodes: usize,
     mut policy: MeanPolicy,
 ) -> anyhow::Result<Evaluation> {
-    let c = &trainer.config;
-    crate::subnormals::set_flush_to_zero_in_pool(c.flush_subnormals);
-    let mut env = env_config(c);
+    evaluate_mean(
+        &trainer.config,
+        skeleton,
+        clip,
+        trainer.config.test_episode_s,
+        episodes,
+        &mut policy,
+    )
+}
+
+/// Test episodes of a deterministic policy in the environment `config` trains in, scored without
+/// the motion term (as every test), subnormals flushed as the run flushed them.
+fn evaluate_mean(
+    config: &PpoConfig,
+    skeleton: &Arc<Skeleton>,
+    clip: &Arc<Clip>,
+    episode_s: f64,
+    episodes: usize,
+    policy: &mut MeanPolicy,
+) -> anyhow::Result<Evaluation> {
+    crate::subnormals::set_flush_to_zero_in_pool(config.flush_subnormals);
+    let mut env = env_config(config);
     env.reward = env.reward.with_motion(false);
-    evaluate(skeleton, clip, &env, c.test_episode_s, episodes, &mut |obs| {
+    evaluate(skeleton, clip, &env, episode_s, episodes, &mut |obs| {
         policy.act(obs).to_vec()
     })
 }
@@ -504,11 +523,11 @@ pub fn shipped_policies() -> Vec<String> {
 #[must_use]
 pub fn resolve_policy(name_or_path: &Path) -> Option<PathBuf> {
     if name_or_path.is_file() {
-        let mut head = [0_u8; 13];
+        let mut head = [0_u8; crate::policy_file::MAGIC_PREFIX.len()];
         let is_policy = std::fs::File::open(name_or_path)
             .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
             .is_ok()
-            && &head == b"MIMIC-POLICY ";
+            && head == crate::policy_file::MAGIC_PREFIX;
         return is_policy.then(|| name_or_path.to_owned());
     }
     if name_or_path.exists() {
@@ -526,22 +545,13 @@ pub fn resolve_policy(name_or_path: &Path) -> Option<PathBuf> {
 pub fn evaluate_policy_file(policy: &PolicyFile, episodes: usize, episode_s: f64) -> anyhow::Result<Evaluation> {
     let config = &policy.header.card.config;
     let (skeleton, clip) = load_clip(config)?;
-    crate::subnormals::set_flush_to_zero_in_pool(config.flush_subnormals);
-    let mut env = env_config(config);
-    env.reward = env.reward.with_motion(false);
-    let mut mean = policy.mean_policy();
-    let d_obs = observation_len(skeleton.num_joints());
-    let d_act = sim::ActionSpace::new(&skeleton).len();
-    if (mean.observation_len(), mean.action_len()) != (d_obs, d_act) {
-        bail!(
-            "the policy maps {} observation values to {} actions, and the environment has {d_obs} and {d_act}",
-            mean.observation_len(),
-            mean.action_len()
-        );
-    }
-    evaluate(&skeleton, &clip, &env, episode_s, episodes, &mut |obs| {
-        mean.act(obs).to_vec()
-    })
+    policy
+        .check_widths(
+            observation_len(skeleton.num_joints()),
+            sim::ActionSpace::new(&skeleton).len(),
+        )
+        .map_err(anyhow::Error::msg)?;
+    evaluate_mean(config, &skeleton, &clip, episode_s, episodes, &mut policy.mean_policy())
 }
 
 /// The simulation settings in which `a` differs from `b`, each as `field: A against B` (empty when

@@ -44,16 +44,20 @@ pub struct ReferenceClip {
     pub normalized_return: f64,
 }
 
+fn read_text(path: &Path) -> Result<String, ReportError> {
+    std::fs::read_to_string(path).map_err(|source| ReportError::Io {
+        path: path.to_owned(),
+        source,
+    })
+}
+
 /// Reads `dir/reference.toml` if there is one.
 pub fn read(dir: &Path) -> Result<Option<Reference>, ReportError> {
     let path = dir.join(REFERENCE_FILE);
     if !path.is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path).map_err(|source| ReportError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    let text = read_text(&path)?;
     let reference: Reference = toml::from_str(&text).map_err(|e| ReportError::Spec {
         path: path.clone(),
         reason: e.to_string(),
@@ -79,10 +83,7 @@ fn fell(run_dir: &Path) -> Result<Option<bool>, ReportError> {
     if !path.is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path).map_err(|source| ReportError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    let text = read_text(&path)?;
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|source| ReportError::Json {
         path: path.clone(),
         source,

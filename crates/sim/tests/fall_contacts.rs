@@ -1,16 +1,13 @@
 //! Per-clip fall contacts (`EnvConfig::fall_contact_bodies`, from `motions/clips.toml`): a clip
 //! whose character is meant to touch the ground with its back, hands or knees is not ended by that
 //! contact under its own settings, and is under walk's (the negative control each time).
-use std::path::PathBuf;
 use std::sync::Arc;
 
-use kinematics::{Clip, ClipOptions, Skeleton, humanoid3d};
+use kinematics::{Clip, Skeleton};
 use sim::{EnvConfig, EnvError, ImitationEnv, StepOutcome};
 
 fn load(name: &str) -> (Arc<Skeleton>, Arc<Clip>) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../motions/humanoid3d_{name}.txt"));
-    let skeleton = humanoid3d();
-    let clip = Clip::load(&path, &skeleton, ClipOptions::default()).expect("shipped clip loads");
+    let (skeleton, clip) = crate::util::load(name);
     (Arc::new(skeleton), Arc::new(clip))
 }
 

@@ -154,17 +154,17 @@ impl PolicyRunner {
                     );
                 }
                 let (skeleton, clip) = ppo::run::load_clip(&card.config)?;
+                policy
+                    .check_widths(
+                        sim::observation_len(skeleton.num_joints()),
+                        sim::ActionSpace::new(&skeleton).len(),
+                    )
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
                 let description = format!(
-                    "{}: policy for {}, seed {}, {} samples, commit {}; evaluated {:.3} over {} episodes, {:.0} % without a fall",
+                    "{}: {}",
                     file.file_name()
                         .map_or_else(|| file.display().to_string(), |n| n.to_string_lossy().into_owned()),
-                    card.clip,
-                    card.seed,
-                    card.samples,
-                    card.commit,
-                    card.evaluation.normalized_return,
-                    card.evaluation.episodes,
-                    100.0 * card.evaluation.no_fall_fraction
+                    card.summary()
                 );
                 (description, card.config.clone(), skeleton, clip, policy.mean_policy())
             }
@@ -192,16 +192,6 @@ impl PolicyRunner {
             ..env_config(&config)
         };
         let env = ImitationEnv::new(skeleton.clone(), clip.clone(), env_config, config.seed, 1 << 41)?;
-        if (policy.observation_len(), policy.action_len()) != (env.observation_len(), env.action_len()) {
-            anyhow::bail!(
-                "{}: the policy maps {} observation values to {} actions, and the environment has {} and {}",
-                path.display(),
-                policy.observation_len(),
-                policy.action_len(),
-                env.observation_len(),
-                env.action_len()
-            );
-        }
         let n = skeleton.num_joints();
         let mut p = PolicyRunner {
             source: path.to_owned(),
